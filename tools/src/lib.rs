@@ -1,0 +1,1 @@
+//! Image loading, metrics and tonemapping for TGA, PNG and multilayer OpenEXR.
