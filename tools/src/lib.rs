@@ -1,1 +1,45 @@
 //! Image loading, metrics and tonemapping for TGA, PNG and multilayer OpenEXR.
+//!
+//! This crate depends on `exr` and `image`, never on the renderer, so a
+//! renderer bug cannot hide in the comparison that gates it. The renderer's
+//! image tests use it as a dev-dependency:
+//!
+//! ```no_run
+//! use imgtool::diff::{DiffOptions, Verdict, compare};
+//! # fn main() -> Result<(), imgtool::Error> {
+//! let reference = imgtool::load("tests/references/sphere.exr".as_ref())?;
+//! let test = imgtool::load("out/sphere.exr".as_ref())?.layer("direct")?;
+//! let report = compare(&reference.layer("direct")?, &test, &DiffOptions::default())?;
+//! assert_eq!(report.verdict, Verdict::Pass, "{}", report.summary());
+//! # Ok(())
+//! # }
+//! ```
+#![forbid(unsafe_code)]
+
+mod atomic;
+pub mod convert;
+pub mod diff;
+mod error;
+mod exr_attr;
+mod exr_io;
+mod image;
+mod ldr;
+pub mod stats;
+pub mod tonemap;
+
+use std::path::Path;
+
+pub use crate::atomic::atomic_write;
+pub use crate::error::Error;
+pub use crate::exr_io::{ExrOptions, write_exr};
+pub use crate::image::{Channel, Format, Image, SampleType, byte_to_f32, split_name};
+pub use crate::ldr::{write_png, write_png_rgba, write_tga};
+
+/// Loads a TGA, PNG or OpenEXR file (chosen by extension) into linear `f32`
+/// channels.
+pub fn load(path: &Path) -> Result<Image, Error> {
+    match Format::from_path(path)? {
+        Format::Exr => exr_io::load_exr(path),
+        format => ldr::load_ldr(path, format),
+    }
+}

@@ -1,0 +1,124 @@
+//! Writes that never leave a half-written file: the bytes go to a temporary
+//! file beside the target, which is renamed over it only once complete. A
+//! reader (CI, a viewer, the next render) sees the old file or the new one.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::Error;
+
+/// Distinguishes temporary names of concurrent writes within one process.
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Calls `write` with a buffered temporary file in `path`'s folder, then
+/// flushes, syncs and renames it to `path`. On any error the temporary file is
+/// removed and `path` is left as it was.
+///
+/// The writer is seekable, as the `exr` crate needs.
+pub fn atomic_write<F, E>(path: &Path, write: F) -> Result<(), Error>
+where
+    F: FnOnce(&mut BufWriter<File>) -> Result<(), E>,
+    E: std::fmt::Display,
+{
+    let temp = temp_path(path)?;
+    let result = write_then_rename(&temp, path, write);
+    if result.is_err() {
+        // Best effort: the temporary may not exist if creating it failed.
+        let _ = std::fs::remove_file(&temp);
+    }
+    result
+}
+
+fn write_then_rename<F, E>(temp: &Path, path: &Path, write: F) -> Result<(), Error>
+where
+    F: FnOnce(&mut BufWriter<File>) -> Result<(), E>,
+    E: std::fmt::Display,
+{
+    let file = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(temp)
+        .map_err(|e| Error::write(path, e))?;
+    let mut writer = BufWriter::new(file);
+    write(&mut writer).map_err(|e| Error::write(path, e))?;
+    writer.flush().map_err(|e| Error::write(path, e))?;
+    let file = writer
+        .into_inner()
+        .map_err(|e| Error::write(path, e.error()))?;
+    // Sync before the rename so a crash cannot leave a renamed empty file.
+    file.sync_all().map_err(|e| Error::write(path, e))?;
+    drop(file);
+    std::fs::rename(temp, path).map_err(|e| Error::write(path, e))
+}
+
+/// `dir/.name.PID.N.tmp`: hidden, in the same folder (so the rename stays on
+/// one file system), and matched by the repository's `*.tmp` ignore rule.
+fn temp_path(path: &Path) -> Result<PathBuf, Error> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::write(path, "not a file name"))?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut temp_name = std::ffi::OsString::from(".");
+    temp_name.push(name);
+    temp_name.push(format!(".{}.{n}.tmp", std::process::id()));
+    Ok(dir.join(temp_name))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A folder per test, so parallel tests do not see each other's files.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("imgtool-atomic-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn leftovers(path: &Path) -> usize {
+        std::fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .filter(|e| {
+                let n = e.as_ref().unwrap().file_name();
+                n.to_string_lossy().ends_with(".tmp")
+            })
+            .count()
+    }
+
+    #[test]
+    fn writes_complete_file() {
+        let path = scratch("ok.bin");
+        atomic_write(&path, |w| w.write_all(b"hello")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"hello");
+        assert_eq!(leftovers(&path), 0);
+    }
+
+    #[test]
+    fn failed_write_keeps_old_file_and_removes_temporary() {
+        let path = scratch("keep.bin");
+        std::fs::write(&path, b"old").unwrap();
+        let result = atomic_write(&path, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("disk on fire"))
+        });
+        let err = result.unwrap_err().to_string();
+        assert!(err.contains("disk on fire"), "{err}");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(leftovers(&path), 0);
+    }
+
+    #[test]
+    fn missing_folder_is_a_write_error() {
+        let path = scratch("missing").join("no/such/x.bin");
+        assert!(matches!(
+            atomic_write(&path, |w| w.write_all(b"x")),
+            Err(Error::Write { .. })
+        ));
+    }
+}

@@ -1,0 +1,227 @@
+//! 8- and 16-bit files: TGA and PNG, read through the `image` crate; the
+//! course TGA written by hand.
+
+use std::io::{BufReader, Write};
+use std::path::Path;
+
+use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageFormat, ImageReader};
+
+use crate::image::{Format, SampleType, byte_to_f32, check_len};
+use crate::{Error, Image, atomic_write};
+
+/// Loads a TGA or PNG file; channels `R,G,B(,A)`, or `Y(,A)` for grey.
+pub(crate) fn load_ldr(path: &Path, format: Format) -> Result<Image, Error> {
+    let file = std::fs::File::open(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let image_format = match format {
+        Format::Tga => ImageFormat::Tga,
+        _ => ImageFormat::Png,
+    };
+    let decoded = ImageReader::with_format(BufReader::new(file), image_format)
+        .decode()
+        .map_err(|e| Error::decode(path, e))?;
+    let color = decoded.color();
+    let names: &[&str] = match (color.has_color(), color.has_alpha()) {
+        (true, true) => &["R", "G", "B", "A"],
+        (true, false) => &["R", "G", "B"],
+        (false, true) => &["Y", "A"],
+        (false, false) => &["Y"],
+    };
+    let (width, height) = (decoded.width() as usize, decoded.height() as usize);
+    let bits = color.bits_per_pixel() / u16::from(color.channel_count());
+    let (sample_type, interleaved) = interleaved_values(decoded, names.len(), bits);
+    let mut image = Image::new(width, height);
+    image.format = Some(format);
+    image.attributes = vec![
+        ("bits per channel".to_string(), bits.to_string()),
+        ("color type".to_string(), format!("{color:?}")),
+    ];
+    for (c, name) in names.iter().enumerate() {
+        let data: Vec<f32> = interleaved
+            .iter()
+            .skip(c)
+            .step_by(names.len())
+            .copied()
+            .collect();
+        image.push_channel(*name, sample_type, data)?;
+    }
+    Ok(image)
+}
+
+/// The decoded samples as interleaved `f32`, keeping 8 and 16 bits exact.
+fn interleaved_values(decoded: DynamicImage, n: usize, bits: u16) -> (SampleType, Vec<f32>) {
+    let alpha = n == 2 || n == 4;
+    match bits {
+        8 => {
+            let bytes = match (n, decoded) {
+                (1, DynamicImage::ImageLuma8(b)) => b.into_raw(),
+                (2, DynamicImage::ImageLumaA8(b)) => b.into_raw(),
+                (3, DynamicImage::ImageRgb8(b)) => b.into_raw(),
+                (4, DynamicImage::ImageRgba8(b)) => b.into_raw(),
+                (_, other) if alpha => other.into_rgba8().into_raw(),
+                (_, other) => other.into_rgb8().into_raw(),
+            };
+            let values = bytes.into_iter().map(byte_to_f32).collect();
+            (SampleType::U8, values)
+        }
+        16 => {
+            let words = match n {
+                1 => decoded.into_luma16().into_raw(),
+                2 => decoded.into_luma_alpha16().into_raw(),
+                3 => decoded.into_rgb16().into_raw(),
+                _ => decoded.into_rgba16().into_raw(),
+            };
+            let values = words
+                .into_iter()
+                .map(|w| f32::from(w) / 65535.0)
+                .collect();
+            (SampleType::U16, values)
+        }
+        _ => {
+            let floats = if alpha {
+                decoded.into_rgba32f().into_raw()
+            } else {
+                decoded.into_rgb32f().into_raw()
+            };
+            (SampleType::F32, floats)
+        }
+    }
+}
+
+/// Writes `rgb` (interleaved, rows top first) as the course's TGA: an
+/// 18-byte header (type 2, 24 bits, top-left origin 0x20), then B,G,R per
+/// pixel, no RLE, no footer.
+///
+/// Written by hand rather than through `image`'s `TgaEncoder`: these bytes
+/// are a contract with the course loader, and 20 lines keep them independent
+/// of an encoder's defaults (its `save()` writes RLE, which that loader
+/// rejects). A test checks both give the same bytes.
+pub fn write_tga(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result<(), Error> {
+    check_len(width, height, 3, rgb.len())?;
+    let (w, h) = match (u16::try_from(width), u16::try_from(height)) {
+        (Ok(w), Ok(h)) => (w, h),
+        _ => return Err(Error::write(path, "TGA is limited to 65535x65535")),
+    };
+    atomic_write(path, |out| {
+        out.write_all(&tga_header(w, h))?;
+        let mut bgr = Vec::with_capacity(rgb.len());
+        for px in rgb.chunks_exact(3) {
+            bgr.extend_from_slice(&[px[2], px[1], px[0]]);
+        }
+        out.write_all(&bgr)
+    })
+}
+
+/// The 18-byte header of an uncompressed, 24-bit, top-left-origin TGA.
+fn tga_header(width: u16, height: u16) -> [u8; 18] {
+    let mut header = [0u8; 18];
+    header[2] = 2; // uncompressed true colour
+    header[12..14].copy_from_slice(&width.to_le_bytes());
+    header[14..16].copy_from_slice(&height.to_le_bytes());
+    header[16] = 24; // bits per pixel
+    header[17] = 0x20; // top-left origin: rows top first
+    header
+}
+
+/// Writes interleaved 8-bit RGB as PNG.
+pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result<(), Error> {
+    write_png_bytes(path, width, height, rgb, ExtendedColorType::Rgb8, 3)
+}
+
+/// Writes interleaved 8-bit RGBA as PNG.
+pub fn write_png_rgba(path: &Path, width: usize, height: usize, rgba: &[u8]) -> Result<(), Error> {
+    write_png_bytes(path, width, height, rgba, ExtendedColorType::Rgba8, 4)
+}
+
+fn write_png_bytes(
+    path: &Path,
+    width: usize,
+    height: usize,
+    bytes: &[u8],
+    color: ExtendedColorType,
+    per_pixel: usize,
+) -> Result<(), Error> {
+    check_len(width, height, per_pixel, bytes.len())?;
+    let (w, h) = match (u32::try_from(width), u32::try_from(height)) {
+        (Ok(w), Ok(h)) => (w, h),
+        _ => return Err(Error::write(path, "image too large for PNG")),
+    };
+    atomic_write(path, |out| {
+        image::codecs::png::PngEncoder::new(out).write_image(bytes, w, h, color)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("imgtool-ldr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    const RGB: [u8; 18] = [
+        255, 0, 0, 0, 255, 0, 0, 0, 255, 1, 2, 3, 254, 128, 7, 0, 0, 0,
+    ];
+
+    #[test]
+    fn tga_bytes_are_the_course_format() {
+        let path = scratch("course.tga");
+        write_tga(&path, 3, 2, &RGB).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes.len(), 18 + 18);
+        assert_eq!(bytes[2], 2);
+        assert_eq!(&bytes[12..16], &[3, 0, 2, 0]);
+        assert_eq!(bytes[16], 24);
+        assert_eq!(bytes[17], 0x20);
+        assert_eq!(&bytes[18..21], &[0, 0, 255], "first pixel red as BGR");
+    }
+
+    #[test]
+    fn tga_bytes_equal_image_crate_without_rle() {
+        let path = scratch("same.tga");
+        write_tga(&path, 3, 2, &RGB).unwrap();
+        let mut theirs = Vec::new();
+        image::codecs::tga::TgaEncoder::new(&mut theirs)
+            .disable_rle()
+            .write_image(&RGB, 3, 2, ExtendedColorType::Rgb8)
+            .unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), theirs);
+    }
+
+    #[test]
+    fn tga_and_png_round_trip_exactly() {
+        for name in ["rt.tga", "rt.png"] {
+            let path = scratch(name);
+            if name.ends_with("tga") {
+                write_tga(&path, 3, 2, &RGB).unwrap();
+            } else {
+                write_png(&path, 3, 2, &RGB).unwrap();
+            }
+            let image = crate::load(&path).unwrap();
+            assert_eq!(image.channel_names(), ["R", "G", "B"]);
+            let g = image.channel("G").unwrap();
+            let bytes: Vec<u8> = g.iter().map(|v| (v * 255.0) as u8).collect();
+            assert_eq!(bytes, [0, 255, 0, 2, 128, 0]);
+        }
+    }
+
+    #[test]
+    fn rgba_png_keeps_alpha() {
+        let path = scratch("a.png");
+        write_png_rgba(&path, 1, 1, &[10, 20, 30, 40]).unwrap();
+        let image = crate::load(&path).unwrap();
+        assert_eq!(image.channel_names(), ["R", "G", "B", "A"]);
+        assert_eq!(image.channel("A").unwrap(), &[40.0 / 255.0]);
+    }
+
+    #[test]
+    fn wrong_length_is_an_error_not_a_panic() {
+        let path = scratch("bad.png");
+        assert!(write_png(&path, 2, 2, &[0; 5]).is_err());
+        assert!(write_tga(&path, 2, 2, &[0; 5]).is_err());
+    }
+}

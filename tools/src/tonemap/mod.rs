@@ -1,0 +1,315 @@
+//! Linear `f32` to 8 bits, as `shared/docs/pipeline.md` defines it:
+//! exposure (× 2^EV) → operator → transfer curve → quantise.
+//!
+//! `Tonemap::course()` (clamp, no transfer, truncate) reproduces the course's
+//! TGAs byte for byte: `(c * 255.0) as u8`, NaN → 0. Each stage is a pure
+//! function in [`curves`]; the renderer may reuse this module.
+//!
+//! Names on the command line: operators `clamp`, `reinhard`,
+//! `reinhard-extended:W`, `aces`, `agx`, `pbr-neutral`; transfers `none`,
+//! `srgb`, `gamma:G`; quantisers `truncate`, `round`.
+
+pub mod curves;
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::Error;
+
+/// The tone curve from scene-linear to display-linear values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Operator {
+    /// Clamp to [0, 1] (the course).
+    Clamp,
+    /// `x / (1 + x)`.
+    Reinhard,
+    /// Reinhard with a white point that maps to 1.
+    ReinhardExtended {
+        /// Scene value shown as white.
+        white: f32,
+    },
+    /// Narkowicz's ACES filmic fit.
+    Aces,
+    /// AgX base with the polynomial sigmoid.
+    Agx,
+    /// Khronos PBR Neutral.
+    PbrNeutral,
+}
+
+/// The encoding from display-linear values to code values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transfer {
+    /// Linear code values (the course).
+    None,
+    /// The piecewise sRGB curve.
+    Srgb,
+    /// A pure power `x^(1/g)`.
+    Gamma(f32),
+}
+
+/// How a code value in [0, 1] becomes a byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantise {
+    /// `(x * 255) as u8`, toward zero (the course).
+    Truncate,
+    /// Nearest byte.
+    Round,
+}
+
+/// The whole pipeline from linear `f32` to bytes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tonemap {
+    /// Exposure in stops: values are multiplied by `2^exposure` first.
+    pub exposure: f32,
+    /// Tone curve.
+    pub operator: Operator,
+    /// Encoding curve.
+    pub transfer: Transfer,
+    /// Byte conversion.
+    pub quantise: Quantise,
+}
+
+impl Default for Tonemap {
+    fn default() -> Self {
+        Self::course()
+    }
+}
+
+impl Tonemap {
+    /// The course's conversion: clamp, no transfer, truncate.
+    pub const fn course() -> Self {
+        Self {
+            exposure: 0.0,
+            operator: Operator::Clamp,
+            transfer: Transfer::None,
+            quantise: Quantise::Truncate,
+        }
+    }
+
+    /// Exposure, operator and transfer: the code values in [0, 1] before
+    /// quantising (NaN passes through and quantises to 0).
+    pub fn encode(&self, rgb: [f32; 3]) -> [f32; 3] {
+        let scale = self.exposure.exp2();
+        let exposed = rgb.map(|c| c * scale);
+        self.operator
+            .apply(exposed)
+            .map(|c| self.transfer.encode(curves::clamp01(c)))
+    }
+
+    /// One linear RGB pixel to bytes.
+    pub fn map(&self, rgb: [f32; 3]) -> [u8; 3] {
+        self.encode(rgb).map(|c| self.quantise.quantise(c))
+    }
+
+    /// A grey value (a single-channel pass) to a byte, as `map([v; 3])`.
+    pub fn map_grey(&self, v: f32) -> u8 {
+        self.map([v; 3])[0]
+    }
+}
+
+impl Operator {
+    /// Scene-linear RGB to display-linear RGB.
+    pub fn apply(&self, rgb: [f32; 3]) -> [f32; 3] {
+        match *self {
+            Self::Clamp => rgb.map(curves::clamp01),
+            Self::Reinhard => rgb.map(curves::reinhard),
+            Self::ReinhardExtended { white } => rgb.map(|c| curves::reinhard_extended(c, white)),
+            Self::Aces => rgb.map(curves::aces_narkowicz),
+            Self::Agx => curves::agx(rgb),
+            Self::PbrNeutral => curves::pbr_neutral(rgb),
+        }
+    }
+}
+
+impl Transfer {
+    /// Display-linear value in [0, 1] to a code value in [0, 1].
+    pub fn encode(&self, x: f32) -> f32 {
+        match *self {
+            Self::None => x,
+            Self::Srgb => curves::srgb_encode(x),
+            Self::Gamma(g) => curves::gamma_encode(x, g),
+        }
+    }
+}
+
+impl Quantise {
+    /// Code value to byte (saturating; NaN → 0).
+    pub fn quantise(&self, x: f32) -> u8 {
+        match self {
+            Self::Truncate => curves::quantise_truncate(x),
+            Self::Round => curves::quantise_round(x),
+        }
+    }
+}
+
+const OPERATORS: &str = "clamp, reinhard, reinhard-extended:WHITE, aces, agx, pbr-neutral";
+const TRANSFERS: &str = "none, srgb, gamma:G";
+const QUANTISERS: &str = "truncate, round";
+
+/// Splits `name:value` and parses the value as a positive finite number.
+fn parameter(
+    s: &str,
+    prefix: &str,
+    kind: &'static str,
+    valid: &'static str,
+) -> Option<Result<f32, Error>> {
+    let value = s.strip_prefix(prefix)?;
+    let parsed = value.parse::<f32>().ok().filter(|v| v.is_finite() && *v > 0.0);
+    Some(parsed.ok_or_else(|| Error::UnknownName {
+        kind,
+        given: s.to_string(),
+        valid,
+    }))
+}
+
+impl FromStr for Operator {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Error> {
+        let kind = "tonemap operator";
+        Ok(match s {
+            "clamp" => Self::Clamp,
+            "reinhard" => Self::Reinhard,
+            "aces" => Self::Aces,
+            "agx" => Self::Agx,
+            "pbr-neutral" => Self::PbrNeutral,
+            _ => match parameter(s, "reinhard-extended:", kind, OPERATORS) {
+                Some(white) => Self::ReinhardExtended { white: white? },
+                None => {
+                    return Err(Error::UnknownName {
+                        kind,
+                        given: s.to_string(),
+                        valid: OPERATORS,
+                    });
+                }
+            },
+        })
+    }
+}
+
+impl FromStr for Transfer {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Error> {
+        let kind = "transfer curve";
+        Ok(match s {
+            "none" => Self::None,
+            "srgb" => Self::Srgb,
+            _ => match parameter(s, "gamma:", kind, TRANSFERS) {
+                Some(g) => Self::Gamma(g?),
+                None => {
+                    return Err(Error::UnknownName {
+                        kind,
+                        given: s.to_string(),
+                        valid: TRANSFERS,
+                    });
+                }
+            },
+        })
+    }
+}
+
+impl FromStr for Quantise {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "truncate" => Ok(Self::Truncate),
+            "round" => Ok(Self::Round),
+            _ => Err(Error::UnknownName {
+                kind: "quantiser",
+                given: s.to_string(),
+                valid: QUANTISERS,
+            }),
+        }
+    }
+}
+
+impl fmt::Display for Operator {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Clamp => f.write_str("clamp"),
+            Self::Reinhard => f.write_str("reinhard"),
+            Self::ReinhardExtended { white } => write!(f, "reinhard-extended:{white}"),
+            Self::Aces => f.write_str("aces"),
+            Self::Agx => f.write_str("agx"),
+            Self::PbrNeutral => f.write_str("pbr-neutral"),
+        }
+    }
+}
+
+impl fmt::Display for Transfer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::None => f.write_str("none"),
+            Self::Srgb => f.write_str("srgb"),
+            Self::Gamma(g) => write!(f, "gamma:{g}"),
+        }
+    }
+}
+
+impl fmt::Display for Quantise {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Truncate => "truncate",
+            Self::Round => "round",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn course_is_byte_exact_with_the_cast() {
+        let course = Tonemap::course();
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 1.0, 1.0001, -3.0];
+        let ramp = (0..=100_000).map(|i| i as f32 / 80_000.0 - 0.1);
+        for c in specials.into_iter().chain(ramp) {
+            assert_eq!(course.map([c, 0.5, c]), [(c * 255.0) as u8, 127, (c * 255.0) as u8], "{c}");
+        }
+        assert_eq!(course.map_grey(f32::NAN), 0);
+    }
+
+    #[test]
+    fn exposure_doubles_per_stop() {
+        let t = Tonemap { exposure: 1.0, ..Tonemap::course() };
+        assert_eq!(t.map([0.25, 0.5, 0.0]), [127, 255, 0]);
+    }
+
+    #[test]
+    fn names_parse_and_print_back() {
+        for name in ["clamp", "reinhard", "reinhard-extended:4", "aces", "agx", "pbr-neutral"] {
+            assert_eq!(name.parse::<Operator>().unwrap().to_string(), name);
+        }
+        for name in ["none", "srgb", "gamma:2.2"] {
+            assert_eq!(name.parse::<Transfer>().unwrap().to_string(), name);
+        }
+        for name in ["truncate", "round"] {
+            assert_eq!(name.parse::<Quantise>().unwrap().to_string(), name);
+        }
+    }
+
+    #[test]
+    fn bad_names_list_the_valid_ones() {
+        let err = "filmic".parse::<Operator>().unwrap_err().to_string();
+        assert!(err.contains("filmic") && err.contains("pbr-neutral"), "{err}");
+        let err = "gamma:-1".parse::<Transfer>().unwrap_err().to_string();
+        assert!(err.contains("srgb"), "{err}");
+        assert!("reinhard-extended:x".parse::<Operator>().is_err());
+        let err = "floor".parse::<Quantise>().unwrap_err().to_string();
+        assert!(err.contains("truncate, round"), "{err}");
+    }
+
+    #[test]
+    fn srgb_and_round_pipeline() {
+        let t = Tonemap {
+            transfer: Transfer::Srgb,
+            quantise: Quantise::Round,
+            ..Tonemap::course()
+        };
+        // sRGB(0.18) = 0.46136 → 117.6 → 118
+        assert_eq!(t.map_grey(0.18), 118);
+    }
+}
