@@ -1,0 +1,207 @@
+//! Runs what the command line asked for and turns the outcome into an exit code:
+//! 0 success, 1 a render failed, 2 usage or input errors.
+
+use crate::cli::{Command, Invocation};
+use crate::error::Error;
+use crate::job::file::{self, LoadOptions};
+use crate::job::{Job, JobReport};
+use crate::scene;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Exit code of a bad command line or bad input.
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code of a render that failed (e.g. an output could not be written).
+pub const EXIT_RENDER: u8 = 1;
+
+/// The exit code for an error: input problems are 2, failures while writing are 1.
+pub fn exit_code(error: &Error) -> u8 {
+    match error {
+        Error::Output { .. } => EXIT_RENDER,
+        _ => EXIT_INPUT,
+    }
+}
+
+/// Runs an invocation.
+pub fn run(invocation: Invocation) -> ExitCode {
+    let result = match invocation {
+        Invocation::Course(job) => run_one(&job).map(|_| ()),
+        Invocation::Modern(cli) => match cli.command {
+            Command::Info { scene } => info(&scene),
+            Command::Check { jobs } => check(&jobs),
+            Command::Render { jobs, only, out_dir, threads, overrides, fail_fast } => {
+                let options = LoadOptions { out_dir, overrides };
+                return render_file(&jobs, &only, &options, threads, fail_fast);
+            }
+        },
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn select(jobs: Vec<Job>, only: &[String]) -> Result<Vec<Job>, Error> {
+    if let Some(missing) = only.iter().find(|name| !jobs.iter().any(|j| &j.name == *name)) {
+        let names: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
+        return Err(Error::Settings(format!("no job named '{missing}'; the jobs are: {}", names.join(", "))));
+    }
+    Ok(jobs.into_iter().filter(|j| only.is_empty() || only.contains(&j.name)).collect())
+}
+
+/// `raytracer render`: every selected job; a failed job is reported and the rest still
+/// render (unless `fail_fast`); the exit code is that of the worst failure.
+fn render_file(
+    path: &Path,
+    only: &[String],
+    options: &LoadOptions,
+    threads: Option<usize>,
+    fail_fast: bool,
+) -> ExitCode {
+    if let Some(n) = threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
+            eprintln!("warning: --threads {n}: {e}");
+        }
+    }
+    let prepared = file::out_dir(path, options).and_then(|dir| match dir {
+        Some(dir) => std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e)),
+        None => Ok(()),
+    });
+    let jobs = match prepared.and_then(|()| file::load(path, options)).and_then(|jobs| select(jobs, only)) {
+        Ok(jobs) => jobs,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(exit_code(&e));
+        }
+    };
+    let total = progress_bar(jobs.len() as u64, "jobs");
+    let mut failed: Vec<(String, u8)> = Vec::new();
+    for job in &jobs {
+        total.suspend(|| {
+            if let Err(e) = run_one(job) {
+                eprintln!("error: job '{}': {e}", job.name);
+                failed.push((job.name.clone(), exit_code(&e)));
+            }
+        });
+        total.inc(1);
+        if fail_fast && !failed.is_empty() {
+            break;
+        }
+    }
+    total.finish_and_clear();
+    if failed.is_empty() {
+        eprintln!("{} jobs rendered", jobs.len());
+        return ExitCode::SUCCESS;
+    }
+    let names: Vec<&str> = failed.iter().map(|(n, _)| n.as_str()).collect();
+    eprintln!("{} of {} jobs failed: {}", failed.len(), jobs.len(), names.join(", "));
+    ExitCode::from(failed.iter().map(|(_, c)| *c).max().unwrap_or(EXIT_RENDER))
+}
+
+/// `raytracer check`: parses every scene and mesh, checks every output folder is
+/// writable, and lists the jobs; renders nothing.
+fn check(path: &Path) -> Result<(), Error> {
+    let jobs = file::load(path, &LoadOptions::default())?;
+    for job in &jobs {
+        job.check_size()?;
+        let desc = scene::load(&job.scene)?;
+        for out in job.outputs() {
+            check_writable(&out)?;
+        }
+        println!(
+            "{}: {} {}x{} bounces {} weight {} -> {}",
+            job.name,
+            job.scene.display(),
+            job.width,
+            job.height,
+            job.settings.bounces,
+            job.settings.weight,
+            job.outputs().iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        );
+        for warning in desc.warnings {
+            println!("  warning: {warning}");
+        }
+    }
+    println!("{} jobs OK", jobs.len());
+    Ok(())
+}
+
+/// Probes that `out`'s folder exists and accepts a new file, leaving nothing behind.
+fn check_writable(out: &Path) -> Result<(), Error> {
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let probe = dir.join(format!(".raytracer-check.{}.tmp", std::process::id()));
+    let fail = |e: std::io::Error| Error::Output {
+        path: out.to_path_buf(),
+        message: format!("cannot write into {}: {e}", dir.display()),
+    };
+    std::fs::File::create(&probe).map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
+/// A progress bar over `rows` rows, drawn only when stderr is a terminal.
+pub fn progress_bar(rows: u64, label: &str) -> ProgressBar {
+    let bar = ProgressBar::new(rows);
+    if let Ok(style) = ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed_precise}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(label.to_string());
+    bar
+}
+
+/// Renders one job with a progress bar and prints its summary line.
+pub fn run_one(job: &Job) -> Result<JobReport, Error> {
+    let bar = progress_bar(job.height as u64, &job.name);
+    let report = job.run(&|rows| bar.inc(rows));
+    bar.finish_and_clear();
+    let report = report?;
+    for warning in &report.warnings {
+        eprintln!("warning: {}: {warning}", job.scene.display());
+    }
+    eprintln!("{}", summary(&report));
+    Ok(report)
+}
+
+/// One line per job: size, passes, time, rays per second.
+pub fn summary(report: &JobReport) -> String {
+    let seconds = report.render_time.as_secs_f64();
+    let passes: Vec<&str> = report.passes.iter().map(|a| a.name()).collect();
+    format!(
+        "{}: {}x{} [{}] in {:.3} s (+{:.3} s load), {} rays, {:.2} Mrays/s",
+        report.name,
+        report.size.0,
+        report.size.1,
+        passes.join(","),
+        seconds,
+        report.load_time.as_secs_f64(),
+        report.stats.rays,
+        report.stats.rays as f64 / seconds.max(1e-9) / 1e6
+    )
+}
+
+fn info(path: &std::path::Path) -> Result<(), Error> {
+    let desc = scene::load(path)?;
+    let world = crate::world::World::build(&desc, 1, 1)?;
+    let b = world.bounds();
+    let origin = world.origin;
+    println!("scene: {}", path.display());
+    println!("camera: {:?}", desc.camera);
+    println!("objects: {} ({} triangles, {} planes)", desc.objects.len(), desc.triangle_count(), world.plane_count());
+    println!("lights: {}", desc.lights.len());
+    for light in &desc.lights {
+        println!("  {light:?}");
+    }
+    println!("materials: {}", desc.materials.len());
+    if !b.is_empty() {
+        let (min, max) = (origin + b.min.as_dvec3(), origin + b.max.as_dvec3());
+        println!("bounds (bounded primitives): {min:.4} .. {max:.4}");
+    }
+    println!("acceleration: {}", if world.has_bvh() { "BVH" } else { "none (few primitives)" });
+    for warning in &desc.warnings {
+        println!("warning: {warning}");
+    }
+    Ok(())
+}

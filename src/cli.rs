@@ -1,0 +1,239 @@
+//! Command-line parsing only: the modern subcommands (clap) and the course's
+//! single-dash form (`raytracer -input scene.txt -size 200 200 -output out.tga …`),
+//! which becomes the same [`Job`] a job file would.
+
+use crate::aov::{Aov, PassSet};
+use crate::job::{Job, Preview};
+use crate::output::{ExrSettings, PreviewMapping};
+use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel};
+use clap::{Parser, Subcommand};
+use imgtool::tonemap::Tonemap;
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+/// A Whitted-style ray tracer for the MIT 6.837 scene format.
+///
+/// Also accepts the course's command line verbatim:
+/// raytracer -input F -size W H -output F.tga [-shadows] [-bounces N] [-weight W]
+/// [-shade_back] [-depth DMIN DMAX F.tga] [-normals F.tga] [-specular phong|blinn]
+#[derive(Debug, Parser)]
+#[command(name = "raytracer", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render every job of a TOML job file (or the named ones).
+    Render {
+        /// The job file.
+        jobs: PathBuf,
+        /// Render only this job (repeatable).
+        #[arg(long = "job", value_name = "NAME")]
+        only: Vec<String>,
+        /// Write outputs under this folder instead of next to the job file.
+        #[arg(long, value_name = "DIR")]
+        out_dir: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Override a setting of every job, e.g. `--set bounces=2` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Stop at the first job that fails.
+        #[arg(long)]
+        fail_fast: bool,
+    },
+    /// Check a job file without rendering: scenes parse, meshes exist, outputs writable.
+    Check {
+        /// The job file.
+        jobs: PathBuf,
+    },
+    /// Print what a scene holds.
+    Info {
+        /// The course scene file.
+        scene: PathBuf,
+    },
+}
+
+/// What the command line asks for.
+#[derive(Debug)]
+pub enum Invocation {
+    /// The course's single-dash form.
+    Course(Box<Job>),
+    /// A subcommand.
+    Modern(Cli),
+}
+
+/// A usage error (exit code 2), with the text to print.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Parses the process arguments (including the program name).
+pub fn parse(args: Vec<OsString>) -> Result<Invocation, clap::Error> {
+    let course =
+        args.get(1).and_then(|a| a.to_str()).is_some_and(|a| a.starts_with('-') && !a.starts_with("--") && a.len() > 2);
+    if course {
+        return parse_course(&args[1..]).map(|job| Invocation::Course(Box::new(job))).map_err(|e| {
+            clap::Error::raw(clap::error::ErrorKind::ValueValidation, format!("{}\n\n{COURSE_USAGE}\n", e.0))
+        });
+    }
+    Cli::try_parse_from(args).map(Invocation::Modern)
+}
+
+const COURSE_USAGE: &str = "usage: raytracer -input FILE -size W H -output FILE.tga [-shadows] [-bounces N] \
+[-weight W] [-shade_back] [-depth DMIN DMAX FILE.tga] [-normals FILE.tga] [-specular phong|blinn]";
+
+struct Args<'a> {
+    words: &'a [OsString],
+    pos: usize,
+}
+
+impl<'a> Args<'a> {
+    fn value(&mut self, flag: &str, what: &str) -> Result<&'a str, UsageError> {
+        let word = self.words.get(self.pos).ok_or_else(|| UsageError(format!("{flag}: missing {what}")))?;
+        self.pos += 1;
+        word.to_str().ok_or_else(|| UsageError(format!("{flag}: {what} is not valid UTF-8")))
+    }
+
+    fn number<T: std::str::FromStr>(&mut self, flag: &str, what: &str) -> Result<T, UsageError> {
+        let word = self.value(flag, what)?;
+        word.parse().map_err(|_| UsageError(format!("{flag}: expected {what}, found '{word}'")))
+    }
+
+    fn finite(&mut self, flag: &str, what: &str) -> Result<f32, UsageError> {
+        let v: f32 = self.number(flag, what)?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(UsageError(format!("{flag}: {what} must be a finite number, found '{v}'")))
+        }
+    }
+}
+
+/// Parses the course's flags (everything after the program name).
+pub fn parse_course(words: &[OsString]) -> Result<Job, UsageError> {
+    let mut args = Args { words, pos: 0 };
+    let (mut input, mut size, mut output) = (None, None, None);
+    let mut settings = RenderSettings::default();
+    let mut previews = Vec::new();
+    while let Some(flag) = words.get(args.pos) {
+        args.pos += 1;
+        let flag = flag.to_str().ok_or_else(|| UsageError("arguments must be valid UTF-8".into()))?;
+        match flag {
+            "-input" => input = Some(PathBuf::from(args.value(flag, "a scene file")?)),
+            "-size" => {
+                let w: i64 = args.number(flag, "a width")?;
+                let h: i64 = args.number(flag, "a height")?;
+                if w <= 0 || h <= 0 || w > u32::MAX as i64 || h > u32::MAX as i64 {
+                    return Err(UsageError(format!("-size: {w} {h} is not a positive image size")));
+                }
+                size = Some((w as u32, h as u32));
+            }
+            "-output" => output = Some(PathBuf::from(args.value(flag, "an output file")?)),
+            "-shadows" => settings.shadows = true,
+            "-shade_back" => settings.shade_back = true,
+            "-bounces" => {
+                let b: i64 = args.number(flag, "a whole number of bounces")?;
+                if !(0..=MAX_BOUNCES as i64).contains(&b) {
+                    return Err(UsageError(format!("-bounces: {b} is outside 0..={MAX_BOUNCES}")));
+                }
+                settings.bounces = b as u32;
+            }
+            "-weight" => {
+                let w = args.finite(flag, "a weight")?;
+                if w < 0.0 {
+                    return Err(UsageError(format!("-weight: {w} must not be negative")));
+                }
+                settings.weight = w;
+            }
+            "-specular" => {
+                settings.specular = match args.value(flag, "phong or blinn")? {
+                    "phong" => SpecularModel::Phong,
+                    "blinn" => SpecularModel::Blinn,
+                    other => return Err(UsageError(format!("-specular: expected phong or blinn, found '{other}'"))),
+                }
+            }
+            "-depth" => {
+                let near = args.finite(flag, "a near depth")?;
+                let far = args.finite(flag, "a far depth")?;
+                if !(far > near) {
+                    return Err(UsageError(format!("-depth: far ({far}) must be greater than near ({near})")));
+                }
+                let path = PathBuf::from(args.value(flag, "an output file")?);
+                previews.push(Preview { aov: Aov::Depth, path, mapping: PreviewMapping::Depth { near, far } });
+            }
+            "-normals" => {
+                let path = PathBuf::from(args.value(flag, "an output file")?);
+                previews.push(Preview { aov: Aov::Normal, path, mapping: PreviewMapping::NormalAbs });
+            }
+            "-gui" | "-gouraud" => eprintln!("note: {flag} drives the course's OpenGL preview; ignored"),
+            "-tessellation" => {
+                let _: u32 = args.number(flag, "a theta tessellation")?;
+                let _: u32 = args.number(flag, "a phi tessellation")?;
+                eprintln!("note: -tessellation drives the course's OpenGL preview; ignored");
+            }
+            other => return Err(UsageError(format!("unknown flag '{other}'"))),
+        }
+    }
+    let scene = input.ok_or_else(|| UsageError("-input is required".into()))?;
+    let (width, height) = size.ok_or_else(|| UsageError("-size is required".into()))?;
+    let output = output.ok_or_else(|| UsageError("-output is required".into()))?;
+    let name = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "course".into());
+    Ok(Job {
+        name,
+        scene,
+        width,
+        height,
+        settings,
+        exr_passes: PassSet::BEAUTY,
+        exr: None,
+        exr_settings: ExrSettings::default(),
+        ldr: vec![output],
+        tonemap: Tonemap::course(),
+        previews,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(line: &str) -> Vec<OsString> {
+        line.split_whitespace().map(OsString::from).collect()
+    }
+
+    #[test]
+    fn seed_command_line_parses() {
+        let job = parse_course(&words(
+            "-input scene4_14_faceted_gem.txt -size 200 200 -output output4_14f.tga -shadows -shade_back -bounces 5 -weight 0.01",
+        ))
+        .unwrap();
+        assert_eq!((job.width, job.height), (200, 200));
+        assert_eq!(job.name, "output4_14f");
+        assert!(job.settings.shadows && job.settings.shade_back);
+        assert_eq!(job.settings.bounces, 5);
+        assert_eq!(job.settings.weight, 0.01);
+        assert_eq!(job.ldr, vec![PathBuf::from("output4_14f.tga")]);
+    }
+
+    #[test]
+    fn bad_values_are_usage_errors() {
+        for (line, message) in [
+            ("-input a -size 0 0 -output o.tga", "-size: 0 0 is not a positive image size"),
+            ("-input a -size -5 10 -output o.tga", "-size: -5 10 is not a positive image size"),
+            ("-input a -size 10 10 -output o.tga -bounces -1", "-bounces: -1 is outside"),
+            ("-input a -size 10 10 -output o.tga -weight nan", "-weight: a weight must be a finite number"),
+            ("-input a -size 10", "-size: missing a height"),
+            ("-input a -size 10 10 -output o.tga -frobnicate", "unknown flag '-frobnicate'"),
+            ("-size 10 10 -output o.tga", "-input is required"),
+        ] {
+            let err = parse_course(&words(line)).unwrap_err();
+            assert!(err.0.starts_with(message), "{line}: {}", err.0);
+        }
+    }
+}

@@ -1,0 +1,242 @@
+//! The Whitted integrator: direct Phong/Blinn light with shadow rays, mirror
+//! reflection and refraction, recursing up to `bounces` while the weight allows.
+//!
+//! A course command line such as
+//! `-shadows -bounces 5 -weight 0.01 -shade_back` drives it through [`RenderSettings`].
+//! The camera ray returns a [`Sample`] carrying every pass; secondary rays only colour.
+
+use crate::aov::{DEPTH_BACKGROUND, PassSet};
+use crate::geometry::{Ray, spawn_ray};
+use crate::settings::{RenderSettings, SpecularModel};
+use crate::world::{SurfaceHit, World};
+use glam::{Vec3, Vec3A};
+
+/// Everything the camera ray found at its first hit; `beauty = direct + reflection +
+/// transmission` exactly (the sum is formed from these terms).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// Final colour.
+    pub beauty: Vec3A,
+    /// 1 where the camera ray hit something.
+    pub alpha: f32,
+    /// Ambient + diffuse + specular, shadows applied.
+    pub direct: Vec3A,
+    /// Reflected colour times `reflectiveColor`.
+    pub reflection: Vec3A,
+    /// Transmitted colour times `transparentColor`.
+    pub transmission: Vec3A,
+    /// Diffuse part of `direct` (no ambient).
+    pub diffuse_direct: Vec3A,
+    /// Specular part of `direct`.
+    pub specular_direct: Vec3A,
+    /// kd.
+    pub albedo: Vec3A,
+    /// Fraction of the facing lights' weight that is blocked.
+    pub shadow: f32,
+    /// Shading normal (after `-shade_back`).
+    pub normal: Vec3A,
+    /// Distance to the hit, or [`DEPTH_BACKGROUND`].
+    pub depth: f32,
+    /// Rays traced for this sample (camera, shadow, secondary).
+    pub rays: u32,
+}
+
+/// The light a hit sends back, split into the terms the passes need.
+#[derive(Debug, Clone, Copy, Default)]
+struct Shaded {
+    ambient: Vec3A,
+    diffuse: Vec3A,
+    specular: Vec3A,
+    reflection: Vec3A,
+    transmission: Vec3A,
+    normal: Vec3A,
+    shadow: f32,
+}
+
+impl Shaded {
+    #[inline]
+    fn direct(&self) -> Vec3A {
+        self.ambient + self.diffuse + self.specular
+    }
+
+    #[inline]
+    fn total(&self) -> Vec3A {
+        self.direct() + self.reflection + self.transmission
+    }
+}
+
+/// Rec. 709 luminance, which weighs lights in the shadow pass.
+#[inline]
+fn luminance(c: Vec3A) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// The refracted direction for unit incident `d` at unit normal `n` facing against `d`,
+/// with `eta = η_incident / η_transmitted`; `None` on total internal reflection.
+/// The seed's formula: `T = [η(N·I) − √(1 − η²(1 − (N·I)²))]·N − η·I`, I = −d.
+#[inline]
+pub fn refract(d: Vec3A, n: Vec3A, eta: f32) -> Option<Vec3A> {
+    let i = -d;
+    let cos_i = n.dot(i);
+    let radicand = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    if radicand < 0.0 {
+        return None;
+    }
+    Some(((eta * cos_i - radicand.sqrt()) * n - eta * i).normalize_or(d))
+}
+
+/// The mirror direction of `d` about `n` (either orientation of `n`).
+#[inline]
+pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// Traces rays through a [`World`] under [`RenderSettings`].
+pub struct Integrator<'a> {
+    world: &'a World,
+    settings: RenderSettings,
+    passes: PassSet,
+}
+
+impl<'a> Integrator<'a> {
+    /// An integrator filling `passes`.
+    pub fn new(world: &'a World, settings: RenderSettings, passes: PassSet) -> Self {
+        Integrator { world, settings, passes }
+    }
+
+    /// The camera ray for image point `(x, y)` in [0,1]², with every pass.
+    pub fn sample(&self, x: f32, y: f32) -> Sample {
+        let (ray, t_min) = self.world.camera.generate(x, y);
+        let mut rays = 1;
+        let Some(hit) = self.world.intersect(&ray, t_min, f32::INFINITY) else {
+            return Sample { beauty: self.world.background, depth: DEPTH_BACKGROUND, rays, ..Sample::default() };
+        };
+        let shaded = self.shade(&ray, &hit, 0, 1.0, &mut rays);
+        let material = &self.world.materials[hit.material as usize];
+        Sample {
+            beauty: shaded.total(),
+            alpha: 1.0,
+            direct: shaded.direct(),
+            reflection: shaded.reflection,
+            transmission: shaded.transmission,
+            diffuse_direct: shaded.diffuse,
+            specular_direct: shaded.specular,
+            albedo: material.diffuse.into(),
+            shadow: shaded.shadow,
+            normal: shaded.normal,
+            depth: hit.t,
+            rays,
+        }
+    }
+
+    /// The colour seen along a secondary ray.
+    fn radiance(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut u32) -> Vec3A {
+        *rays += 1;
+        match self.world.intersect(ray, 0.0, f32::INFINITY) {
+            Some(hit) => self.shade(ray, &hit, depth, weight, rays).total(),
+            None => self.world.background,
+        }
+    }
+
+    fn shade(&self, ray: &Ray, hit: &SurfaceHit, depth: u32, weight: f32, rays: &mut u32) -> Shaded {
+        let s = &self.settings;
+        let m = &self.world.materials[hit.material as usize];
+        let (kd, ks): (Vec3A, Vec3A) = (m.diffuse.into(), m.specular.into());
+        let d = ray.dir;
+        let n = if s.shade_back && d.dot(hit.normal) > 0.0 { -hit.normal } else { hit.normal };
+        let v = -d;
+        let primary = depth == 0 && self.passes.needs_breakdown();
+        let mut out = Shaded { ambient: kd * self.world.ambient, normal: n, ..Shaded::default() };
+        let (mut facing_weight, mut visible_weight) = (0.0f32, 0.0f32);
+        let has_specular = ks != Vec3A::ZERO;
+        for light in &self.world.lights {
+            let Some(inc) = light.illuminate(hit.point) else { continue };
+            let l = inc.to_light;
+            let n_dot_l = n.dot(l);
+            if !(n_dot_l > 0.0) {
+                continue;
+            }
+            let light_weight = if primary { luminance(inc.color) * n_dot_l } else { 0.0 };
+            facing_weight += light_weight;
+            if s.shadows {
+                *rays += 1;
+                let shadow_ray = spawn_ray(hit.point, hit.normal, l);
+                if self.world.occluded(&shadow_ray, 0.0, inc.distance) {
+                    continue;
+                }
+            }
+            visible_weight += light_weight;
+            out.diffuse += kd * n_dot_l * inc.color;
+            if has_specular {
+                let highlight = match s.specular {
+                    SpecularModel::Phong => v.dot(2.0 * n_dot_l * n - l),
+                    SpecularModel::Blinn => n.dot((l + v).normalize_or_zero()),
+                };
+                out.specular += ks * highlight.max(0.0).powf(m.exponent) * inc.color;
+            }
+        }
+        if facing_weight > 0.0 {
+            out.shadow = (1.0 - visible_weight / facing_weight).clamp(0.0, 1.0);
+        }
+        if depth >= s.bounces {
+            return out;
+        }
+        let reflective: Vec3 = m.reflective;
+        let reflect_weight = weight * s.weight_norm.of(reflective);
+        if reflective != Vec3::ZERO && reflect_weight >= s.weight {
+            let r = spawn_ray(hit.point, hit.normal, reflect(d, hit.normal));
+            out.reflection = Vec3A::from(reflective) * self.radiance(&r, depth + 1, reflect_weight, rays);
+        }
+        let transparent: Vec3 = m.transparent;
+        let transmit_weight = weight * s.weight_norm.of(transparent);
+        if transparent != Vec3::ZERO && transmit_weight >= s.weight {
+            // Inside or outside from the ray direction alone, whatever -shade_back did.
+            let (n_t, eta) = if d.dot(hit.normal) < 0.0 { (hit.normal, 1.0 / m.ior) } else { (-hit.normal, m.ior) };
+            if let Some(t_dir) = refract(d, n_t, eta) {
+                let t_ray = spawn_ray(hit.point, hit.normal, t_dir);
+                out.transmission = Vec3A::from(transparent) * self.radiance(&t_ray, depth + 1, transmit_weight, rays);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let d = Vec3A::new(1.0, -1.0, 0.0).normalize();
+        let t = refract(d, Vec3A::Y, 1.0 / 1.5).unwrap();
+        let sin_i = d.x;
+        let sin_t = t.x;
+        assert!((sin_i / sin_t - 1.5).abs() < 1e-5);
+        assert!(t.y < 0.0);
+        assert!((t.length() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn ior_one_passes_straight_through() {
+        let d = Vec3A::new(0.3, -0.9, 0.1).normalize();
+        let t = refract(d, Vec3A::Y, 1.0).unwrap();
+        assert!((t - d).length() < 1e-6);
+    }
+
+    #[test]
+    fn total_internal_reflection_gives_no_ray() {
+        // From glass (1.5) to air at 60° from the normal: sin 60° · 1.5 > 1.
+        let d = Vec3A::new(60f32.to_radians().sin(), -60f32.to_radians().cos(), 0.0);
+        assert!(refract(d, Vec3A::Y, 1.5).is_none());
+        // Just under the critical angle (41.8°) it still refracts.
+        let d = Vec3A::new(41f32.to_radians().sin(), -41f32.to_radians().cos(), 0.0);
+        assert!(refract(d, Vec3A::Y, 1.5).is_some());
+    }
+
+    #[test]
+    fn reflection_mirrors_about_the_normal() {
+        let r = reflect(Vec3A::new(1.0, -1.0, 0.0), Vec3A::Y);
+        assert_eq!(r, Vec3A::new(1.0, 1.0, 0.0));
+        assert_eq!(reflect(Vec3A::new(1.0, -1.0, 0.0), -Vec3A::Y), r);
+    }
+}

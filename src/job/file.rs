@@ -1,0 +1,460 @@
+//! TOML job files: raw serde structs (`deny_unknown_fields`) merged as
+//! `[defaults]` < `[[job]]` < `--set`, then resolved into checked [`Job`]s.
+//!
+//! ```toml
+//! [defaults]
+//! size = [200, 200]
+//! shadows = true
+//! weight = 0.01
+//! passes = "all"
+//! exr = "../out/{name}.exr"
+//! ldr = ["../out/{name}.tga"]
+//! tonemap = { preset = "course" }
+//!
+//! [[job]]
+//! name = "output4_04{suffix}"
+//! scene = "../scenes/course/scene4_04_reflective_sphere.txt"
+//! bounces = [0, 1, 2, 3]          # a sweep: one job per value
+//! suffix = ["a", "b", "c", "d"]
+//! ```
+
+use super::{Job, Preview};
+use crate::aov::{Aov, PassSet};
+use crate::error::{Error, Result};
+use crate::output::{ExrSettings, PreviewMapping};
+use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel, WeightNorm};
+use imgtool::tonemap::{Operator, Quantise, Tonemap, Transfer};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A value or a list of values (a sweep).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum OneOrMany<T> {
+    /// One value.
+    One(T),
+    /// One job per value.
+    Many(Vec<T>),
+}
+
+impl<T: Clone> OneOrMany<T> {
+    fn values(&self) -> Vec<T> {
+        match self {
+            OneOrMany::One(v) => vec![v.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// `passes = "all"` or a list of pass names.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum PassList {
+    /// `"all"`.
+    Keyword(AllPasses),
+    /// Named passes.
+    List(Vec<Aov>),
+}
+
+/// The keyword `all`.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase")]
+pub enum AllPasses {
+    /// Every pass.
+    All,
+}
+
+/// The `tonemap` table.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawTonemap {
+    /// `"course"`: clamp, no transfer curve, truncate (byte-exact course TGAs).
+    pub preset: Option<TonemapPreset>,
+    /// Exposure in stops.
+    pub exposure: Option<f32>,
+    /// `clamp`, `reinhard`, `reinhard-extended:W`, `aces`, `agx`, `pbr-neutral`.
+    pub operator: Option<String>,
+    /// `none`, `srgb`, `gamma:G`.
+    pub transfer: Option<String>,
+    /// `truncate` or `round`.
+    pub quantise: Option<String>,
+}
+
+/// Named tonemapping presets.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase")]
+pub enum TonemapPreset {
+    /// The course's bytes.
+    Course,
+    /// ACES filmic with the sRGB curve, rounded: a display-ready look.
+    Filmic,
+}
+
+/// The `exr` table.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawExr {
+    /// Every channel as f32.
+    pub float: Option<bool>,
+    /// One part per pass (opt-in).
+    pub multipart: Option<bool>,
+}
+
+/// The `depth` preview range.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawDepth {
+    /// Distance drawn white.
+    pub near: Option<f32>,
+    /// Distance drawn black.
+    pub far: Option<f32>,
+}
+
+/// How normals previews are drawn.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalsPreview {
+    /// `(n + 1) / 2`.
+    Signed,
+    /// `|n|` (the course).
+    Abs,
+}
+
+/// Every key a `[defaults]` table or `[[job]]` entry may hold.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawJob {
+    /// Job name; `{suffix}` and `{bounces}`/`{weight}` expand in sweeps.
+    pub name: Option<String>,
+    /// The course scene, relative to the job file.
+    pub scene: Option<String>,
+    /// `[width, height]`.
+    pub size: Option<[i64; 2]>,
+    /// Cast shadow rays.
+    pub shadows: Option<bool>,
+    /// Recursion depth (a list sweeps).
+    pub bounces: Option<OneOrMany<i64>>,
+    /// Weight cut-off (a list sweeps).
+    pub weight: Option<OneOrMany<f64>>,
+    /// How the weight is measured.
+    pub weight_norm: Option<WeightNorm>,
+    /// Flip normals to face the ray.
+    pub shade_back: Option<bool>,
+    /// `phong` or `blinn`.
+    pub specular: Option<SpecularModel>,
+    /// Name suffixes of a sweep's jobs, in order.
+    pub suffix: Option<Vec<String>>,
+    /// Passes written into the EXR.
+    pub passes: Option<PassList>,
+    /// The EXR path.
+    pub exr: Option<String>,
+    /// Tonemapped beauty images.
+    pub ldr: Option<Vec<String>>,
+    /// Passes to preview as `{name}.PASS.png` next to the first LDR or EXR.
+    pub passes_ldr: Option<Vec<Aov>>,
+    /// Tonemapping.
+    pub tonemap: Option<RawTonemap>,
+    /// EXR storage.
+    pub exr_options: Option<RawExr>,
+    /// Depth preview range.
+    pub depth: Option<RawDepth>,
+    /// Normals preview style.
+    pub normals: Option<NormalsPreview>,
+}
+
+/// A whole job file.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawFile {
+    /// The folder outputs are relative to (relative to the job file; created when
+    /// rendering). Default: the job file's folder.
+    pub out_dir: Option<String>,
+    /// Settings every job starts from.
+    #[serde(default)]
+    pub defaults: RawJob,
+    /// The jobs.
+    #[serde(default)]
+    pub job: Vec<RawJob>,
+}
+
+macro_rules! merge_fields {
+    ($base:expr, $over:expr, $($field:ident),*) => {
+        RawJob { $($field: $over.$field.clone().or_else(|| $base.$field.clone()),)* }
+    };
+}
+
+impl RawJob {
+    /// `self` with every key `over` sets replaced.
+    pub fn merged(&self, over: &RawJob) -> RawJob {
+        merge_fields!(
+            self,
+            over,
+            name,
+            scene,
+            size,
+            shadows,
+            bounces,
+            weight,
+            weight_norm,
+            shade_back,
+            specular,
+            suffix,
+            passes,
+            exr,
+            ldr,
+            passes_ldr,
+            tonemap,
+            exr_options,
+            depth,
+            normals
+        )
+    }
+}
+
+/// Where a job file's paths resolve and which overrides apply.
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    /// Outputs go under this folder instead of the job file's.
+    pub out_dir: Option<PathBuf>,
+    /// `key=value` overrides applied to every job.
+    pub overrides: Vec<String>,
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+    let place = e.span().map(|s| {
+        let (line, col) = line_col(text, s.start);
+        format!("{line}:{col}: ")
+    });
+    Error::Job { path: path.to_path_buf(), message: format!("{}{}", place.unwrap_or_default(), e.message().trim()) }
+}
+
+/// The output folder a job file names (or `--out-dir`), to create before rendering.
+pub fn out_dir(path: &Path, options: &LoadOptions) -> Result<Option<PathBuf>> {
+    if let Some(dir) = &options.out_dir {
+        return Ok(Some(dir.clone()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let raw: RawFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok(raw.out_dir.map(|d| base.join(d)))
+}
+
+/// Reads a job file into its jobs.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Vec<Job>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let raw: RawFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+    let mut overrides = RawJob::default();
+    for item in &options.overrides {
+        let (key, value) =
+            item.split_once('=').ok_or_else(|| Error::Settings(format!("--set {item}: expected KEY=VALUE")))?;
+        let doc = format!("{} = {}", key.trim(), value.trim());
+        let one: RawJob = toml::from_str(&doc)
+            .or_else(|_| toml::from_str(&format!("{} = {:?}", key.trim(), value.trim())))
+            .map_err(|e: toml::de::Error| Error::Settings(format!("--set {item}: {}", e.message().trim())))?;
+        overrides = overrides.merged(&one);
+    }
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let out_base = match (&options.out_dir, &raw.out_dir) {
+        (Some(dir), _) => dir.clone(),
+        (None, Some(dir)) => base.join(dir),
+        (None, None) => base.clone(),
+    };
+    let mut jobs = Vec::new();
+    if raw.job.is_empty() {
+        return Err(Error::Job { path: path.to_path_buf(), message: "the file has no [[job]] entries".into() });
+    }
+    for (index, entry) in raw.job.iter().enumerate() {
+        let merged = raw.defaults.merged(entry).merged(&overrides);
+        let fail = |message: String| Error::Job {
+            path: path.to_path_buf(),
+            message: format!("job {} ({}): {message}", index + 1, entry.name.as_deref().unwrap_or("unnamed")),
+        };
+        jobs.extend(expand(&merged, &base, &out_base).map_err(fail)?);
+    }
+    check_outputs(path, &jobs)?;
+    Ok(jobs)
+}
+
+/// Refuses two jobs writing one file, and outputs that would overwrite an input.
+fn check_outputs(path: &Path, jobs: &[Job]) -> Result<()> {
+    let mut seen: Vec<(PathBuf, &str)> = Vec::new();
+    for job in jobs {
+        for out in job.outputs() {
+            if out == job.scene || out == path {
+                return Err(Error::Job {
+                    path: path.to_path_buf(),
+                    message: format!("job '{}': output {} is an input", job.name, out.display()),
+                });
+            }
+            if let Some((_, other)) = seen.iter().find(|(p, _)| *p == out) {
+                return Err(Error::Job {
+                    path: path.to_path_buf(),
+                    message: format!("jobs '{other}' and '{}' both write {}", job.name, out.display()),
+                });
+            }
+            seen.push((out, &job.name));
+        }
+    }
+    Ok(())
+}
+
+/// Turns one merged entry into its jobs (several for a sweep).
+fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec<Job>, String> {
+    let name = raw.name.clone().ok_or("missing required key 'name'")?;
+    let scene = raw.scene.clone().ok_or("missing required key 'scene'")?;
+    let bounces = raw.bounces.clone().unwrap_or(OneOrMany::One(0)).values();
+    let weights = raw.weight.clone().unwrap_or(OneOrMany::One(0.0)).values();
+    let combos: Vec<(i64, f64)> = bounces.iter().flat_map(|&b| weights.iter().map(move |&w| (b, w))).collect();
+    if combos.is_empty() {
+        return Err("a sweep list is empty".into());
+    }
+    let sweep = combos.len() > 1;
+    if let Some(suffix) = &raw.suffix {
+        if suffix.len() != combos.len() {
+            return Err(format!("'suffix' has {} names but the sweep has {} jobs", suffix.len(), combos.len()));
+        }
+    }
+    if sweep
+        && !(name.contains("{suffix}") && raw.suffix.is_some())
+        && !name.contains("{bounces}")
+        && !name.contains("{weight}")
+    {
+        return Err("a sweep needs '{suffix}' (with a suffix list), '{bounces}' or '{weight}' in its name".into());
+    }
+    combos
+        .iter()
+        .enumerate()
+        .map(|(i, &(b, w))| {
+            let suffix = raw.suffix.as_ref().map_or(String::new(), |s| s[i].clone());
+            let expand_name = |s: &str| {
+                s.replace("{suffix}", &suffix).replace("{bounces}", &b.to_string()).replace("{weight}", &w.to_string())
+            };
+            let job_name = expand_name(&name);
+            let outputs = |s: &str| out_base.join(expand_name(s).replace("{name}", &job_name));
+            resolve(raw, job_name.clone(), base.join(&scene), b, w, &outputs)
+        })
+        .collect()
+}
+
+fn resolve(
+    raw: &RawJob,
+    name: String,
+    scene: PathBuf,
+    bounces: i64,
+    weight: f64,
+    outputs: &dyn Fn(&str) -> PathBuf,
+) -> std::result::Result<Job, String> {
+    let [w, h] = raw.size.ok_or("missing required key 'size'")?;
+    if w <= 0 || h <= 0 || w > u32::MAX as i64 || h > u32::MAX as i64 {
+        return Err(format!("size [{w}, {h}] is not a positive image size"));
+    }
+    if !(0..=MAX_BOUNCES as i64).contains(&bounces) {
+        return Err(format!("bounces {bounces} is outside 0..={MAX_BOUNCES}"));
+    }
+    if !(weight.is_finite() && weight >= 0.0) {
+        return Err(format!("weight {weight} must be a non-negative number"));
+    }
+    let settings = RenderSettings {
+        shadows: raw.shadows.unwrap_or(false),
+        bounces: bounces as u32,
+        weight: weight as f32,
+        weight_norm: raw.weight_norm.unwrap_or_default(),
+        shade_back: raw.shade_back.unwrap_or(false),
+        specular: raw.specular.unwrap_or_default(),
+    };
+    let exr_passes = match &raw.passes {
+        None => PassSet::BEAUTY,
+        Some(PassList::Keyword(AllPasses::All)) => PassSet::all(),
+        Some(PassList::List(list)) => list.iter().copied().chain([Aov::Beauty]).collect(),
+    };
+    let exr = raw.exr.as_deref().map(outputs);
+    let ldr: Vec<PathBuf> = raw.ldr.clone().unwrap_or_default().iter().map(|s| outputs(s)).collect();
+    if exr.is_none() && ldr.is_empty() {
+        return Err("the job writes nothing: give 'exr' or 'ldr'".into());
+    }
+    let tonemap = resolve_tonemap(raw.tonemap.as_ref().unwrap_or(&RawTonemap::default()))?;
+    let previews = resolve_previews(raw, &name, exr.as_ref().or(ldr.first()), tonemap)?;
+    let exr_options = raw.exr_options.clone().unwrap_or_default();
+    Ok(Job {
+        name,
+        scene,
+        width: w as u32,
+        height: h as u32,
+        settings,
+        exr_passes,
+        exr,
+        exr_settings: ExrSettings {
+            float: exr_options.float.unwrap_or(false),
+            multipart: exr_options.multipart.unwrap_or(false),
+        },
+        ldr,
+        tonemap,
+        previews,
+    })
+}
+
+fn resolve_tonemap(raw: &RawTonemap) -> std::result::Result<Tonemap, String> {
+    let mut tm = match raw.preset {
+        Some(TonemapPreset::Course) | None => Tonemap::course(),
+        Some(TonemapPreset::Filmic) => {
+            Tonemap { exposure: 0.0, operator: Operator::Aces, transfer: Transfer::Srgb, quantise: Quantise::Round }
+        }
+    };
+    if let Some(e) = raw.exposure {
+        if !e.is_finite() {
+            return Err(format!("tonemap exposure {e} must be finite"));
+        }
+        tm.exposure = e;
+    }
+    if let Some(op) = &raw.operator {
+        tm.operator = op.parse().map_err(|e| format!("tonemap operator: {e}"))?;
+    }
+    if let Some(t) = &raw.transfer {
+        tm.transfer = t.parse().map_err(|e| format!("tonemap transfer: {e}"))?;
+    }
+    if let Some(q) = &raw.quantise {
+        tm.quantise = q.parse().map_err(|e| format!("tonemap quantise: {e}"))?;
+    }
+    Ok(tm)
+}
+
+fn resolve_previews(
+    raw: &RawJob,
+    name: &str,
+    beside: Option<&PathBuf>,
+    tonemap: Tonemap,
+) -> std::result::Result<Vec<Preview>, String> {
+    let Some(list) = &raw.passes_ldr else { return Ok(Vec::new()) };
+    let dir = beside.and_then(|p| p.parent()).map(Path::to_path_buf).unwrap_or_default();
+    list.iter()
+        .map(|&aov| {
+            let mapping = match aov {
+                Aov::Normal => match raw.normals.unwrap_or(NormalsPreview::Signed) {
+                    NormalsPreview::Signed => PreviewMapping::NormalSigned,
+                    NormalsPreview::Abs => PreviewMapping::NormalAbs,
+                },
+                Aov::Depth => {
+                    let depth = raw.depth.unwrap_or_default();
+                    let (near, far) = (
+                        depth.near.ok_or("a Z preview needs depth.near")?,
+                        depth.far.ok_or("a Z preview needs depth.far")?,
+                    );
+                    if !(far > near) {
+                        return Err(format!("depth.far ({far}) must be greater than depth.near ({near})"));
+                    }
+                    PreviewMapping::Depth { near, far }
+                }
+                Aov::Shadow => PreviewMapping::Grey,
+                _ => PreviewMapping::Tonemap(tonemap),
+            };
+            Ok(Preview { aov, path: dir.join(format!("{name}.{}.png", aov.name())), mapping })
+        })
+        .collect()
+}

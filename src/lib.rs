@@ -1,0 +1,27 @@
+//! `raytracer`: a Whitted-style CPU ray tracer for the MIT 6.837 course scene format.
+//!
+//! Data flows one way: [`scene`] (course parser → [`scene::SceneDesc`]) → [`world`]
+//! (camera-relative f32 primitives and the [`accel`] BVH) → [`camera`] →
+//! [`integrator`] (Whitted recursion, a [`integrator::Sample`] of every pass) →
+//! [`film`] (per-pass planes) → [`output`] (EXR, TGA, PNG). [`job`] drives it from job
+//! files or the course command line; [`cli`] only parses arguments.
+#![forbid(unsafe_code)]
+
+pub mod accel;
+pub mod aov;
+pub mod app;
+pub mod camera;
+pub mod cli;
+pub mod error;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod job;
+pub mod light;
+pub mod output;
+pub mod render;
+pub mod scene;
+pub mod settings;
+pub mod world;
+
+pub use error::{Error, Result};

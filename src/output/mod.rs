@@ -1,0 +1,8 @@
+//! Writing films: the multilayer EXR and 8-bit TGA/PNG images (tonemapped beauty and
+//! pass previews). Every file is written to a temporary name and renamed when complete.
+
+mod exr;
+mod ldr;
+
+pub use exr::{ExrSettings, write_exr};
+pub use ldr::{LdrFormat, PreviewMapping, write_ldr, write_preview};

@@ -1,0 +1,156 @@
+//! The OBJ loader: `v` and `f` lines, as the course writes them and as modelling
+//! tools do (`v/vt/vn` forms, negative indices, polygons fanned into triangles).
+//!
+//! Hand-written rather than `tobj` because every error must name its `line:col`
+//! and the course's meshes need nothing beyond positions and faces; everything that
+//! is not geometry (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, comments) is skipped.
+
+use super::Mesh;
+use crate::error::{Error, Result, Span};
+use glam::DVec3;
+use std::path::Path;
+
+/// Reads a whole text file, refusing directories, files over `max_bytes` and non-UTF-8
+/// bytes (reported at their line and column).
+pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(Error::io(path, std::io::Error::other("is a directory, not a file")));
+    }
+    if meta.len() > max_bytes {
+        return Err(Error::io(
+            path,
+            std::io::Error::other(format!("the file is {} bytes; the limit is {max_bytes}", meta.len())),
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = valid.iter().filter(|&&b| b == b'\n').count() as u32 + 1;
+        let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let col = String::from_utf8_lossy(&valid[line_start..]).chars().count() as u32 + 1;
+        Error::at(&Span::new(path, line, col), "this is not text (invalid UTF-8 byte)")
+    })
+}
+
+/// Loads the triangles of an OBJ file.
+pub fn load(path: &Path, max_triangles: usize, max_bytes: u64) -> Result<Mesh> {
+    let text = read_text(path, max_bytes)?;
+    parse(path, &text, max_triangles)
+}
+
+/// Parses OBJ text as read from `path`.
+pub fn parse(path: &Path, text: &str, max_triangles: usize) -> Result<Mesh> {
+    let mut mesh = Mesh { path: path.to_path_buf(), ..Mesh::default() };
+    let mut face = Vec::new();
+    for (line_index, line) in text.lines().enumerate() {
+        let line_no = line_index as u32 + 1;
+        let span_at = |offset: usize| Span::new(path, line_no, line[..offset].chars().count() as u32 + 1);
+        let mut words = words_with_offsets(line);
+        let Some((keyword, _)) = words.next() else { continue };
+        match keyword {
+            "v" => {
+                let mut xyz = [0.0; 3];
+                for (axis, value) in xyz.iter_mut().enumerate() {
+                    let (word, offset) = words.next().ok_or_else(|| {
+                        Error::at(&span_at(line.len()), format!("expected 3 coordinates after 'v', found {axis}"))
+                    })?;
+                    *value = match word.parse::<f64>() {
+                        Ok(v) if v.is_finite() => v,
+                        _ => {
+                            return Err(Error::at(
+                                &span_at(offset),
+                                format!("expected a finite number, found '{word}'"),
+                            ));
+                        }
+                    };
+                }
+                mesh.vertices.push(DVec3::from_array(xyz));
+            }
+            "f" => {
+                face.clear();
+                for (word, offset) in words {
+                    face.push(vertex_index(word, mesh.vertices.len()).map_err(|m| Error::at(&span_at(offset), m))?);
+                }
+                if face.len() < 3 {
+                    return Err(Error::at(
+                        &span_at(0),
+                        format!("a face needs at least 3 vertices, this one has {}", face.len()),
+                    ));
+                }
+                for i in 1..face.len() - 1 {
+                    mesh.triangles.push([face[0], face[i], face[i + 1]]);
+                }
+                if mesh.triangles.len() > max_triangles {
+                    return Err(Error::at(&span_at(0), format!("the mesh has more than {max_triangles} triangles")));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(mesh)
+}
+
+fn words_with_offsets(line: &str) -> impl Iterator<Item = (&str, usize)> {
+    let line = line.split('#').next().unwrap_or("");
+    line.split_whitespace().map(move |w| (w, w.as_ptr() as usize - line.as_ptr() as usize))
+}
+
+/// Resolves `a`, `a/b`, `a//c` or `a/b/c` (1-based, negative counts from the end)
+/// against the vertices read so far.
+fn vertex_index(word: &str, vertex_count: usize) -> std::result::Result<u32, String> {
+    let first = word.split('/').next().unwrap_or("");
+    let index: i64 = first.parse().map_err(|_| format!("expected a vertex index, found '{word}'"))?;
+    let resolved = match index {
+        0 => return Err("vertex index 0: OBJ indices start at 1".to_string()),
+        i if i > 0 => i - 1,
+        i => vertex_count as i64 + i,
+    };
+    if resolved < 0 || resolved >= vertex_count as i64 {
+        return Err(format!("vertex index {index} is out of range: {vertex_count} vertices are defined before it"));
+    }
+    Ok(resolved as u32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_ok(text: &str) -> Mesh {
+        parse(Path::new("m.obj"), text, 1000).unwrap()
+    }
+
+    fn parse_err(text: &str) -> String {
+        parse(Path::new("m.obj"), text, 1000).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn course_triangles_load() {
+        let mesh = parse_ok("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        assert_eq!(mesh.vertices.len(), 3);
+        assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn quads_fan_and_slash_forms_and_negative_indices_resolve() {
+        let text = "# c\no obj\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\ns off\nusemtl m\nf 1/1/1 2//1 3/1 4\r\nf -1 -2 -3";
+        let mesh = parse_ok(text);
+        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
+    }
+
+    #[test]
+    fn bad_indices_name_line_and_column() {
+        assert_eq!(parse_err("v 0 0 0\nf 1 0 1"), "m.obj:2:5: vertex index 0: OBJ indices start at 1");
+        assert!(parse_err("v 0 0 0\nf 1 1 9").starts_with("m.obj:2:7: vertex index 9 is out of range"));
+        assert!(parse_err("v 0 0 0\nf 1 1 99999999999999999999").starts_with("m.obj:2:7: expected a vertex index"));
+        assert!(parse_err("v 0 0 0\nf 1 1").starts_with("m.obj:2:1: a face needs at least 3 vertices"));
+        assert_eq!(parse_err("v 0 x 0"), "m.obj:1:5: expected a finite number, found 'x'");
+        assert_eq!(parse_err("v 0 0"), "m.obj:1:6: expected 3 coordinates after 'v', found 2");
+    }
+
+    #[test]
+    fn triangle_limit_is_enforced() {
+        let err = parse(Path::new("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\n", 1).unwrap_err();
+        assert!(err.to_string().contains("more than 1 triangles"), "{err}");
+    }
+}

@@ -1,0 +1,69 @@
+//! The settings a render needs, resolved and checked in one place.
+
+use serde::Deserialize;
+
+/// Which specular highlight to draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularModel {
+    /// The seed's formula: `ks·max(0, V·R)^e`, R the light's mirror direction.
+    #[default]
+    Phong,
+    /// `ks·max(0, N·H)^e`, H = normalize(L + V): the course's reference renderer and OpenGL.
+    Blinn,
+}
+
+/// How a ray's weight is measured against the `weight` cut-off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WeightNorm {
+    /// Euclidean length of the RGB triple (the course; can exceed 1).
+    #[default]
+    Course,
+    /// Largest component.
+    Max,
+}
+
+impl WeightNorm {
+    /// The norm of a colour.
+    #[inline]
+    pub fn of(self, c: glam::Vec3) -> f32 {
+        match self {
+            WeightNorm::Course => c.length(),
+            WeightNorm::Max => c.max_element(),
+        }
+    }
+}
+
+/// Deepest recursion the renderer accepts for `bounces`.
+pub const MAX_BOUNCES: u32 = 64;
+
+/// How to shade: the course's switches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderSettings {
+    /// Cast shadow rays (`-shadows`).
+    pub shadows: bool,
+    /// Maximum recursion depth for reflection and refraction (`-bounces`).
+    pub bounces: u32,
+    /// Stop recursing once a ray's weight falls below this (`-weight`; 0 = never).
+    pub weight: f32,
+    /// How the weight is measured.
+    pub weight_norm: WeightNorm,
+    /// Flip normals to face the ray before shading (`-shade_back`).
+    pub shade_back: bool,
+    /// Phong (seed) or Blinn (course reference) highlights.
+    pub specular: SpecularModel,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            shadows: false,
+            bounces: 0,
+            weight: 0.0,
+            weight_norm: WeightNorm::Course,
+            shade_back: false,
+            specular: SpecularModel::Phong,
+        }
+    }
+}
