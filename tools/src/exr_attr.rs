@@ -1,7 +1,7 @@
 //! Printable text for OpenEXR header attributes, close to what `exrheader`
 //! prints, for `imgtool info`.
 
-use exr::meta::attribute::AttributeValue;
+use exr::meta::attribute::{AttributeValue, BlockType, LineOrder};
 
 /// One attribute value as a single line of text.
 pub(crate) fn format_attribute(value: &AttributeValue) -> String {
@@ -16,7 +16,18 @@ pub(crate) fn format_attribute(value: &AttributeValue) -> String {
         A::F64(f) => f.to_string(),
         A::I32(i) => i.to_string(),
         A::Compression(c) => c.to_string(),
-        A::LineOrder(o) => format!("{o:?}"),
+        A::LineOrder(o) => match o {
+            LineOrder::Increasing => "increasing y".to_string(),
+            LineOrder::Decreasing => "decreasing y".to_string(),
+            LineOrder::Unspecified => "random y".to_string(),
+        },
+        A::BlockType(b) => match b {
+            BlockType::ScanLine => "scanlineimage",
+            BlockType::Tile => "tiledimage",
+            BlockType::DeepScanLine => "deepscanline",
+            BlockType::DeepTile => "deeptile",
+        }
+        .to_string(),
         A::Chromaticities(c) => format!(
             "red ({}, {}), green ({}, {}), blue ({}, {}), white ({}, {})",
             c.red.0, c.red.1, c.green.0, c.green.1, c.blue.0, c.blue.1, c.white.0, c.white.1

@@ -22,8 +22,11 @@ pub mod diff;
 mod error;
 mod exr_attr;
 mod exr_io;
+#[cfg(feature = "flip")]
+pub mod flip;
 mod image;
 mod ldr;
+mod numfmt;
 pub mod stats;
 pub mod tonemap;
 
@@ -34,6 +37,7 @@ pub use crate::error::Error;
 pub use crate::exr_io::{ExrOptions, write_exr};
 pub use crate::image::{Channel, Format, Image, SampleType, byte_to_f32, split_name};
 pub use crate::ldr::{write_png, write_png_rgba, write_tga};
+pub use crate::numfmt::format_g;
 
 /// Loads a TGA, PNG or OpenEXR file (chosen by extension) into linear `f32`
 /// channels.
