@@ -52,6 +52,11 @@ pub enum Command {
         /// The job file.
         jobs: PathBuf,
     },
+    /// Ray-throughput benchmarks.
+    #[command(subcommand)]
+    Bench(crate::bench::BenchCommand),
+    /// Render every combination of settings and measure time against error.
+    Tradeoff(crate::tradeoff::TradeoffArgs),
     /// Print what a scene holds.
     Info {
         /// The course scene file.

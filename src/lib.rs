@@ -10,6 +10,7 @@
 pub mod accel;
 pub mod aov;
 pub mod app;
+pub mod bench;
 pub mod camera;
 pub mod cli;
 pub mod error;
@@ -22,6 +23,7 @@ pub mod output;
 pub mod render;
 pub mod scene;
 pub mod settings;
+pub mod tradeoff;
 pub mod world;
 
 pub use error::{Error, Result};
