@@ -90,14 +90,53 @@ pub enum TonemapPreset {
     Filmic,
 }
 
-/// The `exr` table.
+/// `exr = "path"` or an `[job.exr]` table.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum RawExrSpec {
+    /// Just the path.
+    Path(String),
+    /// Path and storage options.
+    Table(RawExr),
+}
+
+impl RawExrSpec {
+    fn table(&self) -> RawExr {
+        match self {
+            RawExrSpec::Path(path) => RawExr { path: Some(path.clone()), ..RawExr::default() },
+            RawExrSpec::Table(table) => table.clone(),
+        }
+    }
+}
+
+/// The `[job.exr]` table.
 #[derive(Debug, Clone, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RawExr {
+    /// Where to write it (`{name}` expands).
+    pub path: Option<String>,
     /// Every channel as f32.
     pub float: Option<bool>,
     /// One part per pass (opt-in).
     pub multipart: Option<bool>,
+    /// Lossless compression: `zip` (default), `zips`, `piz`, `rle` or `none`.
+    pub compression: Option<ExrCompression>,
+}
+
+/// The lossless EXR compressions offered (never DWAA/DWAB: references must be exact).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ExrCompression {
+    /// Uncompressed.
+    None,
+    /// Run-length.
+    Rle,
+    /// zlib, one scan line per block.
+    Zips,
+    /// zlib, 16 scan lines per block (the default).
+    Zip,
+    /// Wavelet.
+    Piz,
 }
 
 /// The `depth` preview range.
@@ -146,16 +185,14 @@ pub struct RawJob {
     pub suffix: Option<Vec<String>>,
     /// Passes written into the EXR.
     pub passes: Option<PassList>,
-    /// The EXR path.
-    pub exr: Option<String>,
+    /// The EXR: a path, or a table with `path`, `float`, `multipart`, `compression`.
+    pub exr: Option<RawExrSpec>,
     /// Tonemapped beauty images.
     pub ldr: Option<Vec<String>>,
     /// Passes to preview as `{name}.PASS.png` next to the first LDR or EXR.
     pub passes_ldr: Option<Vec<Aov>>,
     /// Tonemapping.
     pub tonemap: Option<RawTonemap>,
-    /// EXR storage.
-    pub exr_options: Option<RawExr>,
     /// Depth preview range.
     pub depth: Option<RawDepth>,
     /// Normals preview style.
@@ -179,8 +216,25 @@ pub struct RawFile {
 
 macro_rules! merge_fields {
     ($base:expr, $over:expr, $($field:ident),*) => {
-        RawJob { $($field: $over.$field.clone().or_else(|| $base.$field.clone()),)* }
+        RawJob { exr: merge_exr(&$base.exr, &$over.exr), $($field: $over.$field.clone().or_else(|| $base.$field.clone()),)* }
     };
+}
+
+/// EXR settings merge key by key, so `[defaults.exr] float = true` survives a job's
+/// `exr = "path"`.
+fn merge_exr(base: &Option<RawExrSpec>, over: &Option<RawExrSpec>) -> Option<RawExrSpec> {
+    match (base, over) {
+        (Some(b), Some(o)) => {
+            let (b, o) = (b.table(), o.table());
+            Some(RawExrSpec::Table(RawExr {
+                path: o.path.or(b.path),
+                float: o.float.or(b.float),
+                multipart: o.multipart.or(b.multipart),
+                compression: o.compression.or(b.compression),
+            }))
+        }
+        (b, o) => o.clone().or_else(|| b.clone()),
+    }
 }
 
 impl RawJob {
@@ -200,11 +254,9 @@ impl RawJob {
             specular,
             suffix,
             passes,
-            exr,
             ldr,
             passes_ldr,
             tonemap,
-            exr_options,
             depth,
             normals
         )
@@ -374,14 +426,14 @@ fn resolve(
         Some(PassList::Keyword(AllPasses::All)) => PassSet::all(),
         Some(PassList::List(list)) => list.iter().copied().chain([Aov::Beauty]).collect(),
     };
-    let exr = raw.exr.as_deref().map(outputs);
+    let exr_table = raw.exr.as_ref().map(RawExrSpec::table).unwrap_or_default();
+    let exr = exr_table.path.as_deref().map(outputs);
     let ldr: Vec<PathBuf> = raw.ldr.clone().unwrap_or_default().iter().map(|s| outputs(s)).collect();
     if exr.is_none() && ldr.is_empty() {
         return Err("the job writes nothing: give 'exr' or 'ldr'".into());
     }
     let tonemap = resolve_tonemap(raw.tonemap.as_ref().unwrap_or(&RawTonemap::default()))?;
     let previews = resolve_previews(raw, &name, exr.as_ref().or(ldr.first()), tonemap)?;
-    let exr_options = raw.exr_options.clone().unwrap_or_default();
     Ok(Job {
         name,
         scene,
@@ -391,8 +443,9 @@ fn resolve(
         exr_passes,
         exr,
         exr_settings: ExrSettings {
-            float: exr_options.float.unwrap_or(false),
-            multipart: exr_options.multipart.unwrap_or(false),
+            float: exr_table.float.unwrap_or(false),
+            multipart: exr_table.multipart.unwrap_or(false),
+            compression: exr_table.compression.unwrap_or(ExrCompression::Zip),
         },
         ldr,
         tonemap,

@@ -3,6 +3,7 @@
 //! Encoding and atomic writing are `imgtool`'s, shared with its `convert`.
 
 use crate::error::{Error, Result};
+pub use crate::job::file::ExrCompression;
 use crate::film::Film;
 use imgtool::{ExrOptions, Image, SampleType};
 use std::path::Path;
@@ -11,13 +12,21 @@ use std::path::Path;
 const HALF_MAX: f32 = 65504.0;
 
 /// How the EXR is stored.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ExrSettings {
     /// Every channel as 32-bit float (exact sums for the beauty invariant).
     pub float: bool,
     /// One part per pass instead of one part with dotted names (opt-in; many viewers
     /// and FLIP read only single-part files).
     pub multipart: bool,
+    /// Lossless compression.
+    pub compression: ExrCompression,
+}
+
+impl Default for ExrSettings {
+    fn default() -> Self {
+        ExrSettings { float: false, multipart: false, compression: ExrCompression::Zip }
+    }
 }
 
 /// Writes every plane of `film`, with `attributes` added to the header.

@@ -3,3 +3,4 @@
 mod harness;
 
 mod course_reference;
+mod scene_model;
