@@ -3,4 +3,5 @@
 mod harness;
 
 mod course_reference;
+mod passes;
 mod scene_model;
