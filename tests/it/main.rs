@@ -3,5 +3,6 @@
 mod harness;
 
 mod course_reference;
+mod interop;
 mod passes;
 mod scene_model;

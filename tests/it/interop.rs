@@ -1,0 +1,129 @@
+//! Our EXRs through real readers: OpenEXR's `exrheader`, OpenImageIO's `oiiotool`,
+//! and Python's `OpenEXR`. Under CI (`CI=true`) a missing tool fails the test;
+//! elsewhere the test says it skipped.
+
+use crate::harness::*;
+use std::path::Path;
+use std::process::Command;
+
+/// Runs a tool, or returns `None` (skip) when it is not installed outside CI.
+fn tool(program: &str, args: &[&str]) -> Option<std::process::Output> {
+    match Command::new(program).args(args).output() {
+        Ok(out) => Some(out),
+        Err(e) => {
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "{program} is required in CI: {e}");
+            println!("SKIPPED: {program} not found ({e})");
+            None
+        }
+    }
+}
+
+fn render_gem(dir: &Path, passes: &str, float: bool) -> std::path::PathBuf {
+    let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
+    let text = format!(
+        "[[job]]\nname = \"gem\"\nscene = {:?}\nsize = [64, 48]\nshadows = true\nbounces = 3\nshade_back = true\n\
+         passes = {passes}\nexr = {{ path = \"{{name}}.exr\", float = {float} }}\n",
+        scene.to_str().unwrap()
+    );
+    std::fs::write(dir.join("gem.toml"), text).unwrap();
+    raytracer_ok(dir, &["render", "gem.toml"]);
+    dir.join("gem.exr")
+}
+
+/// The channels (name, type) an EXR should hold for these passes.
+fn expected_channels(passes: &[raytracer::aov::Aov], float: bool) -> Vec<(String, &'static str)> {
+    let mut out: Vec<(String, &'static str)> = passes
+        .iter()
+        .flat_map(|aov| aov.channels().iter().map(move |c| (c.to_string(), if float || aov.is_float() { "float" } else { "half" })))
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn exrheader_and_oiiotool_list_exactly_our_channels() {
+    use raytracer::aov::Aov;
+    let dir = scratch();
+    let exr = render_gem(dir.path(), "[\"direct\", \"shadow\", \"N\", \"Z\"]", false);
+    let expected = expected_channels(&[Aov::Beauty, Aov::Direct, Aov::Shadow, Aov::Normal, Aov::Depth], false);
+    let Some(out) = tool("exrheader", &[exr.to_str().unwrap()]) else { return };
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "exrheader failed: {text}");
+    let mut listed: Vec<(String, &'static str)> = text
+        .lines()
+        .filter_map(|l| {
+            let (name, rest) = l.trim().split_once(", ")?;
+            let ty = if rest.starts_with("16-bit floating-point") {
+                "half"
+            } else if rest.starts_with("32-bit floating-point") {
+                "float"
+            } else {
+                return None;
+            };
+            Some((name.to_string(), ty))
+        })
+        .collect();
+    listed.sort();
+    assert_eq!(listed, expected, "exrheader:\n{text}");
+    for needle in ["compression (type compression): zip", "raytracer/bounces", "raytracer/scene", "chromaticities", "software"] {
+        assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
+    }
+
+    let Some(out) = tool("oiiotool", &["--info", "-v", exr.to_str().unwrap()]) else { return };
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "oiiotool failed: {text}");
+    let list = text.lines().find_map(|l| l.trim().strip_prefix("channel list: ")).expect("channel list line");
+    let mut listed: Vec<(String, &'static str)> = list
+        .split(", ")
+        .map(|item| {
+            let (name, ty) = item.split_once(" (").unwrap();
+            (name.to_string(), if ty.starts_with("half") { "half" } else { "float" })
+        })
+        .collect();
+    listed.sort();
+    assert_eq!(listed, expected, "oiiotool:\n{text}");
+    assert!(text.contains("oiio:ColorSpace: \"Linear\""), "{text}");
+    assert!(text.contains("raytracer/bounces: \"3\""), "{text}");
+}
+
+#[test]
+fn python_openexr_reads_our_values_bit_for_bit() {
+    let dir = scratch();
+    let exr = render_gem(dir.path(), "\"all\"", true);
+    let dump = dir.path().join("dump");
+    std::fs::create_dir(&dump).unwrap();
+    let script = "import sys, OpenEXR\n\
+        f = OpenEXR.File(sys.argv[1], separate_channels=True)\n\
+        for name, ch in f.channels().items():\n\
+        \x20   open(sys.argv[2] + '/' + name, 'wb').write(ch.pixels.astype('<f4').tobytes())\n";
+    let Some(out) = tool("python3", &["-c", script, exr.to_str().unwrap(), dump.to_str().unwrap()]) else { return };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() && stderr.contains("No module named") {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "Python OpenEXR is required in CI: {stderr}");
+        println!("SKIPPED: Python OpenEXR not installed");
+        return;
+    }
+    assert!(out.status.success(), "python failed: {stderr}");
+    let ours = load(&exr);
+    assert_eq!(std::fs::read_dir(&dump).unwrap().count(), ours.channels.len());
+    for channel in &ours.channels {
+        let bytes = std::fs::read(dump.join(&channel.name)).unwrap();
+        let theirs: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        assert_eq!(theirs.len(), channel.data.len(), "{}", channel.name);
+        let same = theirs.iter().zip(&channel.data).all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "{}: Python reads other values", channel.name);
+    }
+    println!("Python OpenEXR read {} channels equal to ours", ours.channels.len());
+}
+
+#[test]
+fn oiiotool_converts_rgb_to_png_without_complaint() {
+    let dir = scratch();
+    let exr = render_gem(dir.path(), "[\"direct\"]", false);
+    let png = dir.path().join("gem.png");
+    let Some(out) = tool("oiiotool", &[exr.to_str().unwrap(), "--ch", "R,G,B", "-o", png.to_str().unwrap()]) else { return };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && stderr.trim().is_empty(), "oiiotool: {stderr}");
+    let image = load(&png);
+    assert_eq!((image.width, image.height), (64, 48));
+}
