@@ -36,17 +36,11 @@ where
     F: FnOnce(&mut BufWriter<File>) -> Result<(), E>,
     E: std::fmt::Display,
 {
-    let file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(temp)
-        .map_err(|e| Error::write(path, e))?;
+    let file = OpenOptions::new().write(true).create_new(true).open(temp).map_err(|e| Error::write(path, e))?;
     let mut writer = BufWriter::new(file);
     write(&mut writer).map_err(|e| Error::write(path, e))?;
     writer.flush().map_err(|e| Error::write(path, e))?;
-    let file = writer
-        .into_inner()
-        .map_err(|e| Error::write(path, e.error()))?;
+    let file = writer.into_inner().map_err(|e| Error::write(path, e.error()))?;
     // Sync before the rename so a crash cannot leave a renamed empty file.
     file.sync_all().map_err(|e| Error::write(path, e))?;
     drop(file);
@@ -56,9 +50,7 @@ where
 /// `dir/.name.PID.N.tmp`: hidden, in the same folder (so the rename stays on
 /// one file system), and matched by the repository's `*.tmp` ignore rule.
 fn temp_path(path: &Path) -> Result<PathBuf, Error> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::write(path, "not a file name"))?;
+    let name = path.file_name().ok_or_else(|| Error::write(path, "not a file name"))?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -116,9 +108,6 @@ mod tests {
     #[test]
     fn missing_folder_is_a_write_error() {
         let path = scratch("missing").join("no/such/x.bin");
-        assert!(matches!(
-            atomic_write(&path, |w| w.write_all(b"x")),
-            Err(Error::Write { .. })
-        ));
+        assert!(matches!(atomic_write(&path, |w| w.write_all(b"x")), Err(Error::Write { .. })));
     }
 }

@@ -45,11 +45,7 @@ impl FromStr for Remap {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self, Error> {
-        let bad = || Error::UnknownName {
-            kind: "remap",
-            given: s.to_string(),
-            valid: REMAPS,
-        };
+        let bad = || Error::UnknownName { kind: "remap", given: s.to_string(), valid: REMAPS };
         match s {
             "none" => Ok(Self::None),
             "signed" => Ok(Self::Signed),
@@ -93,12 +89,14 @@ pub struct Ldr {
     pub bytes: Vec<u8>,
 }
 
+/// Three colour planes and an optional alpha plane.
+type Planes<'a> = (Vec<&'a [f32]>, Option<&'a [f32]>);
+
 /// The planes shown as colour: `R,G,B` (with `A` if present); otherwise a
 /// single channel as grey; otherwise exactly three channels (e.g. the `X,Y,Z`
 /// of a normals layer) in order.
-fn colour_planes(image: &Image) -> Result<(Vec<&[f32]>, Option<&[f32]>), Error> {
-    if let (Some(r), Some(g), Some(b)) = (image.channel("R"), image.channel("G"), image.channel("B"))
-    {
+fn colour_planes(image: &Image) -> Result<Planes<'_>, Error> {
+    if let (Some(r), Some(g), Some(b)) = (image.channel("R"), image.channel("G"), image.channel("B")) {
         return Ok((vec![r, g, b], image.channel("A")));
     }
     match image.channels.as_slice() {
@@ -125,12 +123,7 @@ pub fn to_ldr(image: &Image, tonemap: &Tonemap, remap: Remap) -> Result<Ldr, Err
             bytes.push(tonemap.quantise.quantise(curves::clamp01(a[i])));
         }
     }
-    Ok(Ldr {
-        width: image.width,
-        height: image.height,
-        channels,
-        bytes,
-    })
+    Ok(Ldr { width: image.width, height: image.height, channels, bytes })
 }
 
 /// Writes `image` to `path` in the format its extension names. TGA holds

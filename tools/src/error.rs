@@ -120,18 +120,12 @@ pub enum Error {
 impl Error {
     /// A write error for `path` from any displayable cause.
     pub fn write(path: impl Into<PathBuf>, cause: impl std::fmt::Display) -> Self {
-        Self::Write {
-            path: path.into(),
-            message: cause.to_string(),
-        }
+        Self::Write { path: path.into(), message: cause.to_string() }
     }
 
     /// A decode error for `path` from any displayable cause.
     pub fn decode(path: impl Into<PathBuf>, cause: impl std::fmt::Display) -> Self {
-        Self::Decode {
-            path: path.into(),
-            message: cause.to_string(),
-        }
+        Self::Decode { path: path.into(), message: cause.to_string() }
     }
 
     /// True for errors about an input file that could not be read or decoded
@@ -139,10 +133,7 @@ impl Error {
     pub fn is_unreadable_input(&self) -> bool {
         matches!(
             self,
-            Self::Read { .. }
-                | Self::Decode { .. }
-                | Self::UnsupportedFormat { .. }
-                | Self::Unsupported { .. }
+            Self::Read { .. } | Self::Decode { .. } | Self::UnsupportedFormat { .. } | Self::Unsupported { .. }
         )
     }
 

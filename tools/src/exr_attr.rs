@@ -33,14 +33,8 @@ pub(crate) fn format_attribute(value: &AttributeValue) -> String {
             c.red.0, c.red.1, c.green.0, c.green.1, c.blue.0, c.blue.1, c.white.0, c.white.1
         ),
         A::IntegerBounds(b) => {
-            let max = (
-                i64::from(b.position.0) + b.size.0 as i64 - 1,
-                i64::from(b.position.1) + b.size.1 as i64 - 1,
-            );
-            format!(
-                "({}, {}) - ({}, {})",
-                b.position.0, b.position.1, max.0, max.1
-            )
+            let max = (i64::from(b.position.0) + b.size.0 as i64 - 1, i64::from(b.position.1) + b.size.1 as i64 - 1);
+            format!("({}, {}) - ({}, {})", b.position.0, b.position.1, max.0, max.1)
         }
         A::FloatRect(r) => format!("({}, {}) - ({}, {})", r.min.0, r.min.1, r.max.0, r.max.1),
         A::IntVec2(v) => format!("({}, {})", v.0, v.1),
@@ -50,10 +44,9 @@ pub(crate) fn format_attribute(value: &AttributeValue) -> String {
         A::Rational((n, d)) => format!("{n}/{d}"),
         A::Matrix3x3(m) => format!("{m:?}"),
         A::Matrix4x4(m) => format!("{m:?}"),
-        A::TileDescription(t) => format!(
-            "tiles {}x{}, {:?}, {:?}",
-            t.tile_size.0, t.tile_size.1, t.level_mode, t.rounding_mode
-        ),
+        A::TileDescription(t) => {
+            format!("tiles {}x{}, {:?}, {:?}", t.tile_size.0, t.tile_size.1, t.level_mode, t.rounding_mode)
+        }
         A::Preview(p) => format!("preview {}x{}", p.size.0, p.size.1),
         A::Bytes { type_hint, bytes } => format!("{} bytes ({type_hint})", bytes.len()),
         A::Custom { kind, bytes } => format!("{} bytes of type {kind}", bytes.len()),

@@ -48,10 +48,7 @@ pub(crate) fn load_exr(path: &Path) -> Result<Image, Error> {
     image.parts = file.layer_data.len();
     for part in file.layer_data.iter() {
         if part.size != first.size {
-            return Err(Error::Unsupported {
-                path: path.to_path_buf(),
-                what: "parts of different sizes".to_string(),
-            });
+            return Err(Error::Unsupported { path: path.to_path_buf(), what: "parts of different sizes".to_string() });
         }
         for channel in &part.channel_data.list {
             if channel.sampling != Vec2(1, 1) {
@@ -102,14 +99,10 @@ fn header_attributes(path: &Path) -> Result<Vec<(String, String)>, Error> {
 /// invalid or unsupported contents.
 fn exr_error(path: &Path, error: exr::error::Error) -> Error {
     match error {
-        exr::error::Error::Io(source) => Error::Read {
-            path: path.to_path_buf(),
-            source,
-        },
-        exr::error::Error::NotSupported(what) => Error::Unsupported {
-            path: path.to_path_buf(),
-            what: what.to_string(),
-        },
+        exr::error::Error::Io(source) => Error::Read { path: path.to_path_buf(), source },
+        exr::error::Error::NotSupported(what) => {
+            Error::Unsupported { path: path.to_path_buf(), what: what.to_string() }
+        }
         other => Error::decode(path, other),
     }
 }
@@ -124,11 +117,7 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
     let mut attributes = ImageAttributes::new(IntegerBounds::from_dimensions(size));
     attributes.chromaticities = Some(REC709);
     let groups: Vec<Vec<&Channel>> = if options.multi_part {
-        image
-            .layer_names()
-            .iter()
-            .map(|l| image.channels.iter().filter(|c| c.layer() == l).collect())
-            .collect()
+        image.layer_names().iter().map(|l| image.channels.iter().filter(|c| c.layer() == l).collect()).collect()
     } else {
         vec![image.channels.iter().collect()]
     };
@@ -142,14 +131,10 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
             let mut layer_attributes = LayerAttributes::named(layer_name.as_str());
             layer_attributes.software_name = Some(Text::from("imgtool"));
             for (k, v) in &options.attributes {
-                layer_attributes
-                    .other
-                    .insert(Text::from(k.as_str()), AttributeValue::Text(Text::from(v.as_str())));
+                layer_attributes.other.insert(Text::from(k.as_str()), AttributeValue::Text(Text::from(v.as_str())));
             }
-            let list = channels
-                .iter()
-                .map(|c| AnyChannel::new(c.name.as_str(), samples(c, options.all_float)))
-                .collect();
+            let list =
+                channels.iter().map(|c| AnyChannel::new(c.name.as_str(), samples(c, options.all_float))).collect();
             Layer::new(size, layer_attributes, ENCODING, AnyChannels::sort(list))
         })
         .collect();
@@ -158,11 +143,8 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
 }
 
 /// The encoding of every file we write.
-const ENCODING: Encoding = Encoding {
-    compression: Compression::ZIP16,
-    blocks: Blocks::ScanLines,
-    line_order: LineOrder::Increasing,
-};
+const ENCODING: Encoding =
+    Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
 
 /// ITU-R BT.709 primaries and D65 white, so readers know the colours are
 /// linear Rec.709 (OIIO then reports linear colour).
@@ -175,9 +157,7 @@ const REC709: exr::meta::attribute::Chromaticities = exr::meta::attribute::Chrom
 
 fn samples(channel: &Channel, all_float: bool) -> FlatSamples {
     match channel.sample_type {
-        SampleType::F16 if !all_float => {
-            FlatSamples::F16(channel.data.iter().map(|&v| f16::from_f32(v)).collect())
-        }
+        SampleType::F16 if !all_float => FlatSamples::F16(channel.data.iter().map(|&v| f16::from_f32(v)).collect()),
         SampleType::U32 if !all_float => {
             // Values came from u32 through f32; casting back saturates.
             FlatSamples::U32(channel.data.iter().map(|&v| v as u32).collect())
@@ -240,11 +220,8 @@ mod tests {
     #[test]
     fn multi_part_round_trip_and_float_option() {
         let path = scratch("parts.exr");
-        let options = ExrOptions {
-            all_float: true,
-            multi_part: true,
-            attributes: vec![("imgtool/test".into(), "yes".into())],
-        };
+        let options =
+            ExrOptions { all_float: true, multi_part: true, attributes: vec![("imgtool/test".into(), "yes".into())] };
         write_exr(&path, &layered(), &options).unwrap();
         let back = crate::load(&path).unwrap();
         assert_eq!(back.parts, 4);

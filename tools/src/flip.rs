@@ -13,10 +13,7 @@ pub fn flip_mean(reference: &Image, test: &Image) -> Result<f64, Error> {
     crate::diff::pair_channels(reference, test)?;
     let (w, h) = match (u32::try_from(reference.width), u32::try_from(reference.height)) {
         (Ok(w), Ok(h)) => (w, h),
-        _ => return Err(Error::Unsupported {
-            path: "<memory>".into(),
-            what: "image too large for FLIP".to_string(),
-        }),
+        _ => return Err(Error::Unsupported { path: "<memory>".into(), what: "image too large for FLIP".to_string() }),
     };
     let r = nv_flip::FlipImageRgb8::with_data(w, h, &display_bytes(reference)?);
     let t = nv_flip::FlipImageRgb8::with_data(w, h, &display_bytes(test)?);
@@ -31,19 +28,10 @@ fn display_bytes(image: &Image) -> Result<Vec<u8>, Error> {
         // byte / 255 truncates back to the byte exactly.
         Tonemap::course()
     } else {
-        Tonemap {
-            exposure: 0.0,
-            operator: Operator::Clamp,
-            transfer: Transfer::Srgb,
-            quantise: Quantise::Round,
-        }
+        Tonemap { exposure: 0.0, operator: Operator::Clamp, transfer: Transfer::Srgb, quantise: Quantise::Round }
     };
     let ldr = convert::to_ldr(image, &tonemap, convert::Remap::None)?;
-    Ok(if ldr.channels == 4 {
-        ldr.bytes.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
-    } else {
-        ldr.bytes
-    })
+    Ok(if ldr.channels == 4 { ldr.bytes.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() } else { ldr.bytes })
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 //!
 //! Channel names follow OpenEXR: a layer is everything before the last `.`
 //! (`direct.R` is channel `R` of layer `direct`; `R` is at the top level).
-//! 8-bit files load as `byte / 255.0` with channels `R,G,B(,A)` (`Y` for grey).
+//! 8-bit files load as `byte / 255` (see [`byte_to_f32`]) with channels
+//! `R,G,B(,A)` (`Y` for grey).
 
 use crate::Error;
 
@@ -51,17 +52,12 @@ pub enum Format {
 impl Format {
     /// The format a path's extension names, case-insensitively.
     pub fn from_path(path: &std::path::Path) -> Result<Self, Error> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         match ext.as_deref() {
             Some("tga") => Ok(Self::Tga),
             Some("png") => Ok(Self::Png),
             Some("exr") => Ok(Self::Exr),
-            _ => Err(Error::UnsupportedFormat {
-                path: path.to_path_buf(),
-            }),
+            _ => Err(Error::UnsupportedFormat { path: path.to_path_buf() }),
         }
     }
 }
@@ -127,12 +123,7 @@ pub struct Image {
 impl Image {
     /// An image with no channels yet.
     pub fn new(width: usize, height: usize) -> Self {
-        Self {
-            width,
-            height,
-            parts: 1,
-            ..Self::default()
-        }
+        Self { width, height, parts: 1, ..Self::default() }
     }
 
     /// An RGB image from interleaved 8-bit values, as a renderer test would
@@ -159,20 +150,13 @@ impl Image {
         data: Vec<f32>,
     ) -> Result<(), Error> {
         check_len(self.width, self.height, 1, data.len())?;
-        self.channels.push(Channel {
-            name: name.into(),
-            sample_type,
-            data,
-        });
+        self.channels.push(Channel { name: name.into(), sample_type, data });
         Ok(())
     }
 
     /// The values of the channel with this full name.
     pub fn channel(&self, name: &str) -> Option<&[f32]> {
-        self.channels
-            .iter()
-            .find(|c| c.name == name)
-            .map(|c| c.data.as_slice())
+        self.channels.iter().find(|c| c.name == name).map(|c| c.data.as_slice())
     }
 
     /// Full names of all channels, in order.
@@ -198,21 +182,12 @@ impl Image {
             .channels
             .iter()
             .filter(|c| c.layer() == layer)
-            .map(|c| Channel {
-                name: c.short_name().to_string(),
-                ..c.clone()
-            })
+            .map(|c| Channel { name: c.short_name().to_string(), ..c.clone() })
             .collect();
         if channels.is_empty() {
-            return Err(Error::NoSuchLayer {
-                layer: layer.to_string(),
-                available: self.layer_names(),
-            });
+            return Err(Error::NoSuchLayer { layer: layer.to_string(), available: self.layer_names() });
         }
-        Ok(Self {
-            channels,
-            ..self.without_channels()
-        })
+        Ok(Self { channels, ..self.without_channels() })
     }
 
     /// The named channels only, in the order given.
@@ -223,17 +198,11 @@ impl Image {
             match self.channels.iter().find(|c| c.name == name) {
                 Some(c) => channels.push(c.clone()),
                 None => {
-                    return Err(Error::NoSuchChannel {
-                        channel: name.to_string(),
-                        available: self.channel_names(),
-                    });
+                    return Err(Error::NoSuchChannel { channel: name.to_string(), available: self.channel_names() });
                 }
             }
         }
-        Ok(Self {
-            channels,
-            ..self.without_channels()
-        })
+        Ok(Self { channels, ..self.without_channels() })
     }
 
     /// Same size, format and attributes, no channels.
@@ -249,47 +218,29 @@ impl Image {
     }
 }
 
-/// `byte / 255.0`, the one conversion from 8-bit files; `(v * 255.0) as u8`
+/// The one conversion from 8-bit files: `byte / 255`, computed as OpenImageIO
+/// does (`byte * (1.0f / 255)` in `f32`, within one ulp of the division).
+/// Bit-identical values matter: 8-bit differences tie often, and only equal
+/// floats break those ties at the same pixel as `idiff`. `(v * 255.0) as u8`
 /// gives the byte back for all 256 values (a unit test checks it).
 pub fn byte_to_f32(b: u8) -> f32 {
-    f32::from(b) / 255.0
+    f32::from(b) * (1.0 / 255.0)
 }
 
 /// Checks that a buffer holds `width * height * per_pixel` values.
-pub(crate) fn check_len(
-    width: usize,
-    height: usize,
-    per_pixel: usize,
-    actual: usize,
-) -> Result<(), Error> {
+pub(crate) fn check_len(width: usize, height: usize, per_pixel: usize, actual: usize) -> Result<(), Error> {
     let expected = width.checked_mul(height).and_then(|n| n.checked_mul(per_pixel));
-    if expected == Some(actual) {
-        Ok(())
-    } else {
-        Err(Error::BufferSize {
-            width,
-            height,
-            per_pixel,
-            actual,
-        })
-    }
+    if expected == Some(actual) { Ok(()) } else { Err(Error::BufferSize { width, height, per_pixel, actual }) }
 }
 
 /// Sorts channels as OpenImageIO presents them: top level first, then layers
 /// alphabetically; within a layer `R,G,B,A` first, then the rest by name.
 pub(crate) fn sort_channels(channels: &mut [Channel]) {
     fn rank(short: &str) -> usize {
-        ["R", "G", "B", "A"]
-            .iter()
-            .position(|n| *n == short)
-            .unwrap_or(4)
+        ["R", "G", "B", "A"].iter().position(|n| *n == short).unwrap_or(4)
     }
     channels.sort_by(|a, b| {
-        (a.layer(), rank(a.short_name()), a.short_name()).cmp(&(
-            b.layer(),
-            rank(b.short_name()),
-            b.short_name(),
-        ))
+        (a.layer(), rank(a.short_name()), a.short_name()).cmp(&(b.layer(), rank(b.short_name()), b.short_name()))
     });
 }
 
@@ -300,9 +251,7 @@ mod tests {
     fn sample() -> Image {
         let mut image = Image::new(2, 1);
         for name in ["R", "G", "B", "direct.R", "direct.G", "direct.B", "shadow.Y"] {
-            image
-                .push_channel(name, SampleType::F16, vec![0.0, 1.0])
-                .unwrap();
+            image.push_channel(name, SampleType::F16, vec![0.0, 1.0]).unwrap();
         }
         image
     }
@@ -327,21 +276,14 @@ mod tests {
     fn channel_selection_keeps_given_order_and_names_missing() {
         let s = sample().select_channels(&["shadow.Y", "R"]).unwrap();
         assert_eq!(s.channel_names(), ["shadow.Y", "R"]);
-        assert!(matches!(
-            sample().select_channels(&["Z"]),
-            Err(Error::NoSuchChannel { .. })
-        ));
+        assert!(matches!(sample().select_channels(&["Z"]), Err(Error::NoSuchChannel { .. })));
     }
 
     #[test]
     fn sorting_puts_rgba_first_within_layers() {
         let mut chans: Vec<Channel> = ["Z", "A", "B", "N.X", "G", "R", "N.Y"]
             .iter()
-            .map(|n| Channel {
-                name: n.to_string(),
-                sample_type: SampleType::F32,
-                data: vec![],
-            })
+            .map(|n| Channel { name: n.to_string(), sample_type: SampleType::F32, data: vec![] })
             .collect();
         sort_channels(&mut chans);
         let names: Vec<_> = chans.iter().map(|c| c.name.as_str()).collect();

@@ -11,17 +11,13 @@ use crate::{Error, Image, atomic_write};
 
 /// Loads a TGA or PNG file; channels `R,G,B(,A)`, or `Y(,A)` for grey.
 pub(crate) fn load_ldr(path: &Path, format: Format) -> Result<Image, Error> {
-    let file = std::fs::File::open(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let file = std::fs::File::open(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
     let image_format = match format {
         Format::Tga => ImageFormat::Tga,
         _ => ImageFormat::Png,
     };
-    let decoded = ImageReader::with_format(BufReader::new(file), image_format)
-        .decode()
-        .map_err(|e| Error::decode(path, e))?;
+    let decoded =
+        ImageReader::with_format(BufReader::new(file), image_format).decode().map_err(|e| Error::decode(path, e))?;
     let color = decoded.color();
     let names: &[&str] = match (color.has_color(), color.has_alpha()) {
         (true, true) => &["R", "G", "B", "A"],
@@ -34,17 +30,10 @@ pub(crate) fn load_ldr(path: &Path, format: Format) -> Result<Image, Error> {
     let (sample_type, interleaved) = interleaved_values(decoded, names.len(), bits);
     let mut image = Image::new(width, height);
     image.format = Some(format);
-    image.attributes = vec![
-        ("bits per channel".to_string(), bits.to_string()),
-        ("color type".to_string(), format!("{color:?}")),
-    ];
+    image.attributes =
+        vec![("bits per channel".to_string(), bits.to_string()), ("color type".to_string(), format!("{color:?}"))];
     for (c, name) in names.iter().enumerate() {
-        let data: Vec<f32> = interleaved
-            .iter()
-            .skip(c)
-            .step_by(names.len())
-            .copied()
-            .collect();
+        let data: Vec<f32> = interleaved.iter().skip(c).step_by(names.len()).copied().collect();
         image.push_channel(*name, sample_type, data)?;
     }
     Ok(image)
@@ -73,18 +62,11 @@ fn interleaved_values(decoded: DynamicImage, n: usize, bits: u16) -> (SampleType
                 3 => decoded.into_rgb16().into_raw(),
                 _ => decoded.into_rgba16().into_raw(),
             };
-            let values = words
-                .into_iter()
-                .map(|w| f32::from(w) / 65535.0)
-                .collect();
+            let values = words.into_iter().map(|w| f32::from(w) * (1.0 / 65535.0)).collect();
             (SampleType::U16, values)
         }
         _ => {
-            let floats = if alpha {
-                decoded.into_rgba32f().into_raw()
-            } else {
-                decoded.into_rgb32f().into_raw()
-            };
+            let floats = if alpha { decoded.into_rgba32f().into_raw() } else { decoded.into_rgb32f().into_raw() };
             (SampleType::F32, floats)
         }
     }
@@ -148,9 +130,7 @@ fn write_png_bytes(
         (Ok(w), Ok(h)) => (w, h),
         _ => return Err(Error::write(path, "image too large for PNG")),
     };
-    atomic_write(path, |out| {
-        image::codecs::png::PngEncoder::new(out).write_image(bytes, w, h, color)
-    })
+    atomic_write(path, |out| image::codecs::png::PngEncoder::new(out).write_image(bytes, w, h, color))
 }
 
 #[cfg(test)]
@@ -163,9 +143,7 @@ mod tests {
         dir.join(name)
     }
 
-    const RGB: [u8; 18] = [
-        255, 0, 0, 0, 255, 0, 0, 0, 255, 1, 2, 3, 254, 128, 7, 0, 0, 0,
-    ];
+    const RGB: [u8; 18] = [255, 0, 0, 0, 255, 0, 0, 0, 255, 1, 2, 3, 254, 128, 7, 0, 0, 0];
 
     #[test]
     fn tga_bytes_are_the_course_format() {

@@ -21,13 +21,7 @@ pub struct ChannelStats {
 
 /// Statistics of a slice of values.
 pub fn channel_stats(values: &[f32]) -> ChannelStats {
-    let mut stats = ChannelStats {
-        min: f64::INFINITY,
-        max: f64::NEG_INFINITY,
-        mean: 0.0,
-        nan: 0,
-        inf: 0,
-    };
+    let mut stats = ChannelStats { min: f64::INFINITY, max: f64::NEG_INFINITY, mean: 0.0, nan: 0, inf: 0 };
     let mut sum = 0.0f64;
     let mut finite = 0usize;
     for &v in values {

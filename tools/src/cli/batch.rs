@@ -40,8 +40,7 @@ pub fn run(a: &DiffArgs) -> anyhow::Result<Code> {
     let references = matching_files(ref_dir, &a.glob)?;
     let tests = matching_files(test_dir, &a.glob)?;
     if let Some(dir) = &a.diff_out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create heatmap folder {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create heatmap folder {}", dir.display()))?;
     }
     let mut rows = Vec::new();
     for name in &references {
@@ -50,12 +49,7 @@ pub fn run(a: &DiffArgs) -> anyhow::Result<Code> {
             continue;
         }
         let heatmap = a.diff_out.as_ref().map(|d| d.join(heatmap_name(name)));
-        let outcome = compare_files(
-            &ref_dir.join(name),
-            &test_dir.join(name),
-            &settings,
-            heatmap.as_deref(),
-        );
+        let outcome = compare_files(&ref_dir.join(name), &test_dir.join(name), &settings, heatmap.as_deref());
         rows.push(Row::Compared(Box::new(outcome)));
     }
     for name in tests.iter().filter(|n| !references.contains(n)) {
@@ -76,8 +70,7 @@ fn heatmap_name(name: &str) -> String {
 
 /// Sorted names of the image files in `dir` whose names match `pattern`.
 fn matching_files(dir: &Path, pattern: &str) -> anyhow::Result<Vec<String>> {
-    let entries =
-        std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
+    let entries = std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
     let mut names = Vec::new();
     for entry in entries {
         let entry = entry.with_context(|| format!("cannot list {}", dir.display()))?;
@@ -119,10 +112,7 @@ pub fn glob_match(pattern: &str, name: &str) -> bool {
 
 fn print_table(rows: &[Row]) {
     let g = |v: f64| format_g(v, 4);
-    outln!(
-        "{:<28} {:<12} {:>10} {:>10} {:>10} {:>8} {:>9}",
-        "file", "result", "max", "mean", "rms", "psnr", "%fail"
-    );
+    outln!("{:<28} {:<12} {:>10} {:>10} {:>10} {:>8} {:>9}", "file", "result", "max", "mean", "rms", "psnr", "%fail");
     for row in rows {
         match row {
             Row::Compared(o) => {
@@ -169,12 +159,7 @@ fn print_json(rows: &[Row], ref_dir: &Path, test_dir: &Path) -> anyhow::Result<(
     Ok(())
 }
 
-fn missing_json(
-    reference: PathBuf,
-    test: Option<PathBuf>,
-    result: &str,
-    code: Code,
-) -> anyhow::Result<String> {
+fn missing_json(reference: PathBuf, test: Option<PathBuf>, result: &str, code: Code) -> anyhow::Result<String> {
     Ok(serde_json::to_string(&serde_json::json!({
         "reference": (!reference.as_os_str().is_empty()).then_some(reference),
         "test": test,

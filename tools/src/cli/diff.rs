@@ -24,12 +24,9 @@ impl Settings {
     /// Rejects thresholds that cannot mean anything (negative or NaN) and a
     /// `--flip` the build cannot honour.
     pub fn from_args(a: &DiffArgs) -> anyhow::Result<Self> {
-        for (name, v) in [
-            ("--fail", a.fail),
-            ("--hardfail", a.hard_fail),
-            ("--warn", a.warn),
-            ("--hardwarn", a.hard_warn),
-        ] {
+        for (name, v) in
+            [("--fail", a.fail), ("--hardfail", a.hard_fail), ("--warn", a.warn), ("--hardwarn", a.hard_warn)]
+        {
             if v.is_nan() || v < 0.0 {
                 bail!("{name} must be a number >= 0, got {v}");
             }
@@ -113,12 +110,7 @@ impl Outcome {
 
 /// Loads, selects, compares, and writes the heatmap if asked; never fails:
 /// every problem becomes the outcome's code and message.
-pub fn compare_files(
-    reference: &Path,
-    test: &Path,
-    settings: &Settings,
-    diff_out: Option<&Path>,
-) -> Outcome {
+pub fn compare_files(reference: &Path, test: &Path, settings: &Settings, diff_out: Option<&Path>) -> Outcome {
     let o = &settings.opts;
     let mut outcome = Outcome {
         reference: reference.to_path_buf(),
@@ -207,11 +199,7 @@ pub fn run(a: &DiffArgs) -> anyhow::Result<Code> {
 /// `idiff`'s report, then our extra metrics and a per-channel table.
 fn print_text(outcome: &Outcome, opts: &DiffOptions) {
     let g = |v: f64| format_g(v, 6);
-    outln!(
-        "Comparing \"{}\" and \"{}\"",
-        outcome.reference.display(),
-        outcome.test.display()
-    );
+    outln!("Comparing \"{}\" and \"{}\"", outcome.reference.display(), outcome.test.display());
     if let Some(error) = &outcome.error {
         super::report_error(error);
     }
@@ -223,13 +211,7 @@ fn print_text(outcome: &Outcome, opts: &DiffOptions) {
     outln!("  Mean error = {}", g(o.mean_abs));
     outln!("  RMS error = {}", g(o.rmse));
     outln!("  Peak SNR = {}", g(o.psnr));
-    outln!(
-        "  Max error  = {} @ ({}, {}, {})",
-        g(o.max_abs),
-        o.max_x,
-        o.max_y,
-        o.max_channel
-    );
+    outln!("  Max error  = {} @ ({}, {}, {})", g(o.max_abs), o.max_x, o.max_y, o.max_channel);
     outln!("  Relative MSE = {}", g(o.rel_mse));
     let eff = opts.effective();
     outln!(
@@ -249,7 +231,13 @@ fn print_text(outcome: &Outcome, opts: &DiffOptions) {
     }
     outln!(
         "  {:<16} {:>12} {:>12} {:>10} {:>12} {:>12} {:>10}",
-        "channel", "mean", "rms", "psnr", "max", "at", "over fail"
+        "channel",
+        "mean",
+        "rms",
+        "psnr",
+        "max",
+        "at",
+        "over fail"
     );
     for c in &r.channels {
         let m = &c.metrics;

@@ -55,11 +55,7 @@ fn describe(path: &Path, image: &Image) -> FileInfo {
     let channels = image
         .channels
         .iter()
-        .map(|c| ChannelInfo {
-            name: c.name.clone(),
-            sample_type: c.sample_type,
-            stats: channel_stats(&c.data),
-        })
+        .map(|c| ChannelInfo { name: c.name.clone(), sample_type: c.sample_type, stats: channel_stats(&c.data) })
         .collect();
     FileInfo {
         file: path.display().to_string(),
@@ -118,10 +114,7 @@ fn print_text(info: &FileInfo, image: &Image) {
             outln!("    {k}: {v}");
         }
     }
-    outln!(
-        "  {:<18} {:<7} {:>12} {:>12} {:>12} {:>6} {:>6}",
-        "channel", "type", "min", "max", "mean", "nan", "inf"
-    );
+    outln!("  {:<18} {:<7} {:>12} {:>12} {:>12} {:>6} {:>6}", "channel", "type", "min", "max", "mean", "nan", "inf");
     for c in &info.channels {
         let s = &c.stats;
         outln!(

@@ -82,21 +82,13 @@ pub fn heatmap(reference: &Image, test: &Image, scale: Option<f32>) -> Result<He
     for y in 0..h * zoom {
         for x in 0..w * zoom {
             let e = errors[(y / zoom) * w + x / zoom];
-            let colour = if e.is_finite() {
-                viridis(if scale_max > 0.0 { e / scale_max } else { 0.0 })
-            } else {
-                NON_FINITE
-            };
+            let colour =
+                if e.is_finite() { viridis(if scale_max > 0.0 { e / scale_max } else { 0.0 }) } else { NON_FINITE };
             canvas.set(x, y, colour);
         }
     }
     draw_legend(&mut canvas, h * zoom, scale_max);
-    Ok(Heatmap {
-        width: canvas.width,
-        height: canvas.height,
-        rgb: canvas.rgb,
-        scale_max,
-    })
+    Ok(Heatmap { width: canvas.width, height: canvas.height, rgb: canvas.rgb, scale_max })
 }
 
 /// Writes a heatmap as PNG.
@@ -146,11 +138,7 @@ fn draw_legend(canvas: &mut Canvas, top: usize, scale_max: f32) {
         }
     }
     let text_top = bar_top + BAR + PAD / 2;
-    let labels = [
-        (0.0, Align::Left),
-        (scale_max / 2.0, Align::Centre),
-        (scale_max, Align::Right),
-    ];
+    let labels = [(0.0, Align::Left), (scale_max / 2.0, Align::Centre), (scale_max, Align::Right)];
     for (value, align) in labels {
         let text = short_number(value);
         let text_width = text.len() * 4 * GLYPH_SCALE - GLYPH_SCALE;
@@ -171,31 +159,7 @@ enum Align {
 
 /// Three significant digits, `%g` style: `0.0123`, `1.5e-05`, `250`.
 pub(crate) fn short_number(v: f32) -> String {
-    if v == 0.0 {
-        return "0".to_string();
-    }
-    let exponent = v.abs().log10().floor() as i32;
-    let text = if !(-4..6).contains(&exponent) {
-        let s = format!("{v:.2e}");
-        // Rust prints `1.50e-5`; trim the mantissa and pad the exponent.
-        match s.split_once('e') {
-            Some((m, e)) => {
-                let m = m.trim_end_matches('0').trim_end_matches('.');
-                let (sign, digits) = e.strip_prefix('-').map_or(("+", e), |d| ("-", d));
-                format!("{m}e{sign}{digits:0>2}")
-            }
-            None => s,
-        }
-    } else {
-        let decimals = (2 - exponent).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    };
-    text
+    crate::format_g(f64::from(v), 3)
 }
 
 /// Glyphs 3 wide and 5 tall, one row per entry, high bit on the left.

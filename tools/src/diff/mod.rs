@@ -196,20 +196,10 @@ pub fn compare(reference: &Image, test: &Image, opts: &DiffOptions) -> Result<Di
     let opts = opts.effective();
     let quantised: Vec<(Vec<f32>, Vec<f32>)>;
     let planes: Vec<(&str, &[f32], &[f32])> = if opts.exact8 {
-        quantised = pairs
-            .iter()
-            .map(|(r, t)| (quantise8(r), quantise8(t)))
-            .collect();
-        pairs
-            .iter()
-            .zip(&quantised)
-            .map(|((r, _), (qr, qt))| (r.name.as_str(), qr.as_slice(), qt.as_slice()))
-            .collect()
+        quantised = pairs.iter().map(|(r, t)| (quantise8(r), quantise8(t))).collect();
+        pairs.iter().zip(&quantised).map(|((r, _), (qr, qt))| (r.name.as_str(), qr.as_slice(), qt.as_slice())).collect()
     } else {
-        pairs
-            .iter()
-            .map(|(r, t)| (r.name.as_str(), r.data.as_slice(), t.data.as_slice()))
-            .collect()
+        pairs.iter().map(|(r, t)| (r.name.as_str(), r.data.as_slice(), t.data.as_slice())).collect()
     };
     Ok(accumulate(reference.width, reference.height, &planes, &opts))
 }
@@ -227,21 +217,14 @@ pub(crate) fn pair_channels<'a>(
         });
     }
     let missing = |from: &Image, other: &Image| -> Vec<String> {
-        let mut names: Vec<String> = from
-            .channels
-            .iter()
-            .filter(|c| other.channel(&c.name).is_none())
-            .map(|c| c.name.clone())
-            .collect();
+        let mut names: Vec<String> =
+            from.channels.iter().filter(|c| other.channel(&c.name).is_none()).map(|c| c.name.clone()).collect();
         names.sort();
         names
     };
     let (only_ref, only_test) = (missing(reference, test), missing(test, reference));
     if !only_ref.is_empty() || !only_test.is_empty() || reference.channels.is_empty() {
-        return Err(Error::ChannelMismatch {
-            only_in_reference: only_ref,
-            only_in_test: only_test,
-        });
+        return Err(Error::ChannelMismatch { only_in_reference: only_ref, only_in_test: only_test });
     }
     Ok(reference
         .channels
@@ -257,11 +240,7 @@ fn quantise8(channel: &crate::Channel) -> Vec<f32> {
         SampleType::U8 => (v * 255.0).round() as u8,
         _ => (v * 255.0) as u8,
     };
-    channel
-        .data
-        .iter()
-        .map(|&v| crate::byte_to_f32(to_byte(v)))
-        .collect()
+    channel.data.iter().map(|&v| crate::byte_to_f32(to_byte(v))).collect()
 }
 
 /// Running sums of one channel (or of all, for the overall metrics).
@@ -284,8 +263,9 @@ impl Sums {
     }
 
     /// `idiff` keeps the first of equal maxima: replace only when larger.
+    /// (`d` is never NaN here: non-finite mismatches arrive as +inf.)
     fn consider_max(&mut self, d: f64, x: usize, y: usize, c: usize) {
-        if self.max.is_none_or(|(m, ..)| !(d <= m)) {
+        if self.max.is_none_or(|(m, ..)| d > m) {
             self.max = Some((d, x, y, c));
         }
     }
@@ -314,12 +294,7 @@ impl Sums {
 /// we do the same so the last digits agree.
 const BATCH_PIXELS: usize = 4096;
 
-fn accumulate(
-    width: usize,
-    height: usize,
-    planes: &[(&str, &[f32], &[f32])],
-    opts: &DiffOptions,
-) -> DiffReport {
+fn accumulate(width: usize, height: usize, planes: &[(&str, &[f32], &[f32])], opts: &DiffOptions) -> DiffReport {
     let names: Vec<&str> = planes.iter().map(|p| p.0).collect();
     let n_pixels = width * height;
     let mut total = Sums::default();
@@ -347,8 +322,9 @@ fn accumulate(
                 }
                 total.consider_max(d, x, y, c);
                 per[c].consider_max(d, x, y, c);
-                warned |= !(d <= warn);
-                if !(d <= fail) {
+                // OIIO writes `!(d <= t)` so NaN counts; our `d` is never NaN.
+                warned |= d > warn;
+                if d > fail {
                     failed = true;
                     per[c].over_fail += 1;
                 }
@@ -366,10 +342,7 @@ fn accumulate(
     let channels = per
         .iter()
         .zip(&names)
-        .map(|(s, name)| ChannelMetrics {
-            name: name.to_string(),
-            metrics: s.metrics(n_pixels, n_pixels, &names),
-        })
+        .map(|(s, name)| ChannelMetrics { name: name.to_string(), metrics: s.metrics(n_pixels, n_pixels, &names) })
         .collect();
     let verdict = verdict(&overall, over_warn, n_pixels, opts);
     DiffReport {
@@ -395,13 +368,9 @@ fn merge(into: &mut Sums, batch: &Sums) {
 fn verdict(overall: &Metrics, over_warn: usize, n_pixels: usize, opts: &DiffOptions) -> Verdict {
     let npels = n_pixels.max(1) as f64;
     let max = overall.max_abs;
-    if overall.pixels_over_fail as f64 > opts.fail_percent / 100.0 * npels
-        || max > f64::from(opts.hard_fail)
-    {
+    if overall.pixels_over_fail as f64 > opts.fail_percent / 100.0 * npels || max > f64::from(opts.hard_fail) {
         Verdict::Fail
-    } else if over_warn as f64 > opts.warn_percent / 100.0 * npels
-        || max > f64::from(opts.hard_warn)
-    {
+    } else if over_warn as f64 > opts.warn_percent / 100.0 * npels || max > f64::from(opts.hard_warn) {
         Verdict::Warn
     } else {
         Verdict::Pass

@@ -5,9 +5,7 @@ use super::*;
 fn image(width: usize, height: usize, channels: &[(&str, &[f32])]) -> Image {
     let mut image = Image::new(width, height);
     for (name, data) in channels {
-        image
-            .push_channel(*name, SampleType::F32, data.to_vec())
-            .unwrap();
+        image.push_channel(*name, SampleType::F32, data.to_vec()).unwrap();
     }
     image
 }
@@ -110,12 +108,7 @@ fn fail_percent_allows_that_share_of_pixels() {
     assert_eq!(verdict_with(opts), Verdict::Warn);
     let opts = DiffOptions { fail: 0.005, fail_percent: 9.9, ..DiffOptions::default() };
     assert_eq!(verdict_with(opts), Verdict::Fail);
-    let opts = DiffOptions {
-        fail: 0.005,
-        fail_percent: 10.0,
-        warn_percent: 10.0,
-        ..DiffOptions::default()
-    };
+    let opts = DiffOptions { fail: 0.005, fail_percent: 10.0, warn_percent: 10.0, ..DiffOptions::default() };
     assert_eq!(verdict_with(opts), Verdict::Pass);
 }
 
@@ -145,12 +138,8 @@ fn channels_match_by_name_not_position() {
 
 #[test]
 fn size_mismatch_is_an_error() {
-    let err = compare(
-        &image(2, 1, &[("Y", &[0.0; 2])]),
-        &image(1, 2, &[("Y", &[0.0; 2])]),
-        &DiffOptions::default(),
-    )
-    .unwrap_err();
+    let err = compare(&image(2, 1, &[("Y", &[0.0; 2])]), &image(1, 2, &[("Y", &[0.0; 2])]), &DiffOptions::default())
+        .unwrap_err();
     assert!(matches!(err, Error::SizeMismatch { reference: (2, 1), test: (1, 2) }));
     assert!(err.to_string().contains("2x1") && err.is_mismatch());
 }
@@ -170,23 +159,15 @@ fn channel_mismatch_names_both_sides() {
 #[test]
 fn matching_non_finite_values_are_ignored() {
     let values = [f32::NAN, f32::INFINITY, 0.5];
-    let r = compare(
-        &image(3, 1, &[("Y", &values)]),
-        &image(3, 1, &[("Y", &values)]),
-        &DiffOptions::default(),
-    )
-    .unwrap();
+    let r = compare(&image(3, 1, &[("Y", &values)]), &image(3, 1, &[("Y", &values)]), &DiffOptions::default()).unwrap();
     assert_eq!((r.verdict, r.overall.max_abs), (Verdict::Pass, 0.0));
 }
 
 #[test]
 fn nan_against_a_number_fails_with_infinite_max() {
-    let r = compare(
-        &image(2, 1, &[("Y", &[0.5, 0.5])]),
-        &image(2, 1, &[("Y", &[0.5, f32::NAN])]),
-        &DiffOptions::default(),
-    )
-    .unwrap();
+    let r =
+        compare(&image(2, 1, &[("Y", &[0.5, 0.5])]), &image(2, 1, &[("Y", &[0.5, f32::NAN])]), &DiffOptions::default())
+            .unwrap();
     assert_eq!(r.verdict, Verdict::Fail);
     assert_eq!((r.overall.max_abs, r.overall.max_x), (f64::INFINITY, 1));
     // Excluded from the sums, so the mean stays finite.
@@ -197,9 +178,7 @@ fn nan_against_a_number_fails_with_infinite_max() {
 #[test]
 fn exact8_compares_bytes() {
     let mut reference = Image::new(2, 1);
-    reference
-        .push_channel("Y", SampleType::U8, vec![byte_of(100), byte_of(200)])
-        .unwrap();
+    reference.push_channel("Y", SampleType::U8, vec![byte_of(100), byte_of(200)]).unwrap();
     // 100.5/255 truncates to byte 100; 201.2/255 to 201.
     let same = image(2, 1, &[("Y", &[100.5 / 255.0, 200.9 / 255.0])]);
     let differs = image(2, 1, &[("Y", &[100.5 / 255.0, 201.2 / 255.0])]);

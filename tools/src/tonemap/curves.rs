@@ -50,11 +50,11 @@ pub fn agx(rgb: [f32; 3]) -> [f32; 3] {
 pub fn agx_sigmoid(x: f32) -> f32 {
     let x2 = x * x;
     let x4 = x2 * x2;
-    15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x
-        - 0.00232
+    15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232
 }
 
 /// AgX inset matrix, rows (the GLSL source lists it column by column).
+#[allow(clippy::excessive_precision)] // the published digits, kept as published
 const AGX_INSET: [[f32; 3]; 3] = [
     [0.842_479_06, 0.078_433_6, 0.079_223_745],
     [0.042_328_242, 0.878_468_6, 0.079_166_13],
@@ -62,6 +62,7 @@ const AGX_INSET: [[f32; 3]; 3] = [
 ];
 
 /// AgX outset (inverse inset) matrix, rows.
+#[allow(clippy::excessive_precision)] // the published digits, kept as published
 const AGX_OUTSET: [[f32; 3]; 3] = [
     [1.196_879, -0.098_020_88, -0.099_029_74],
     [-0.052_896_85, 1.151_903_1, -0.098_961_18],
@@ -95,11 +96,7 @@ pub fn pbr_neutral(rgb: [f32; 3]) -> [f32; 3] {
 
 /// The piecewise sRGB encoding (IEC 61966-2-1).
 pub fn srgb_encode(x: f32) -> f32 {
-    if x <= 0.003_130_8 {
-        12.92 * x
-    } else {
-        1.055 * x.powf(1.0 / 2.4) - 0.055
-    }
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
 }
 
 /// A pure power-law encoding: `x^(1/gamma)`.

@@ -78,12 +78,7 @@ impl Default for Tonemap {
 impl Tonemap {
     /// The course's conversion: clamp, no transfer, truncate.
     pub const fn course() -> Self {
-        Self {
-            exposure: 0.0,
-            operator: Operator::Clamp,
-            transfer: Transfer::None,
-            quantise: Quantise::Truncate,
-        }
+        Self { exposure: 0.0, operator: Operator::Clamp, transfer: Transfer::None, quantise: Quantise::Truncate }
     }
 
     /// Exposure, operator and transfer: the code values in [0, 1] before
@@ -91,9 +86,7 @@ impl Tonemap {
     pub fn encode(&self, rgb: [f32; 3]) -> [f32; 3] {
         let scale = self.exposure.exp2();
         let exposed = rgb.map(|c| c * scale);
-        self.operator
-            .apply(exposed)
-            .map(|c| self.transfer.encode(curves::clamp01(c)))
+        self.operator.apply(exposed).map(|c| self.transfer.encode(curves::clamp01(c)))
     }
 
     /// One linear RGB pixel to bytes.
@@ -147,19 +140,10 @@ const TRANSFERS: &str = "none, srgb, gamma:G";
 const QUANTISERS: &str = "truncate, round";
 
 /// Splits `name:value` and parses the value as a positive finite number.
-fn parameter(
-    s: &str,
-    prefix: &str,
-    kind: &'static str,
-    valid: &'static str,
-) -> Option<Result<f32, Error>> {
+fn parameter(s: &str, prefix: &str, kind: &'static str, valid: &'static str) -> Option<Result<f32, Error>> {
     let value = s.strip_prefix(prefix)?;
     let parsed = value.parse::<f32>().ok().filter(|v| v.is_finite() && *v > 0.0);
-    Some(parsed.ok_or_else(|| Error::UnknownName {
-        kind,
-        given: s.to_string(),
-        valid,
-    }))
+    Some(parsed.ok_or_else(|| Error::UnknownName { kind, given: s.to_string(), valid }))
 }
 
 impl FromStr for Operator {
@@ -176,11 +160,7 @@ impl FromStr for Operator {
             _ => match parameter(s, "reinhard-extended:", kind, OPERATORS) {
                 Some(white) => Self::ReinhardExtended { white: white? },
                 None => {
-                    return Err(Error::UnknownName {
-                        kind,
-                        given: s.to_string(),
-                        valid: OPERATORS,
-                    });
+                    return Err(Error::UnknownName { kind, given: s.to_string(), valid: OPERATORS });
                 }
             },
         })
@@ -198,11 +178,7 @@ impl FromStr for Transfer {
             _ => match parameter(s, "gamma:", kind, TRANSFERS) {
                 Some(g) => Self::Gamma(g?),
                 None => {
-                    return Err(Error::UnknownName {
-                        kind,
-                        given: s.to_string(),
-                        valid: TRANSFERS,
-                    });
+                    return Err(Error::UnknownName { kind, given: s.to_string(), valid: TRANSFERS });
                 }
             },
         })
@@ -216,11 +192,7 @@ impl FromStr for Quantise {
         match s {
             "truncate" => Ok(Self::Truncate),
             "round" => Ok(Self::Round),
-            _ => Err(Error::UnknownName {
-                kind: "quantiser",
-                given: s.to_string(),
-                valid: QUANTISERS,
-            }),
+            _ => Err(Error::UnknownName { kind: "quantiser", given: s.to_string(), valid: QUANTISERS }),
         }
     }
 }
@@ -304,11 +276,7 @@ mod tests {
 
     #[test]
     fn srgb_and_round_pipeline() {
-        let t = Tonemap {
-            transfer: Transfer::Srgb,
-            quantise: Quantise::Round,
-            ..Tonemap::course()
-        };
+        let t = Tonemap { transfer: Transfer::Srgb, quantise: Quantise::Round, ..Tonemap::course() };
         // sRGB(0.18) = 0.46136 → 117.6 → 118
         assert_eq!(t.map_grey(0.18), 118);
     }

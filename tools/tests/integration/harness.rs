@@ -1,0 +1,98 @@
+//! Small helpers shared by the integration tests: scratch folders, running
+//! the built binary, making test images, finding OpenImageIO's tools.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use imgtool::{Image, SampleType};
+
+/// A fresh folder for one test, removed and recreated on each run.
+pub fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("imgtool-it-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the built `imgtool` with these arguments.
+pub fn imgtool<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_imgtool")).args(args).output().unwrap()
+}
+
+/// The exit code, stdout and stderr of a run, for assertion messages.
+pub fn code(out: &Output) -> i32 {
+    out.status.code().unwrap_or(-1)
+}
+
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A deterministic pseudo-random sequence in [0, 1) (an LCG), so test
+/// images are the same on every run without a dependency.
+pub struct Noise(u64);
+
+impl Noise {
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+    }
+
+    pub fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+    }
+}
+
+/// Interleaved RGB bytes of a smooth gradient.
+pub fn gradient_rgb8(width: usize, height: usize) -> Vec<u8> {
+    let mut rgb = Vec::with_capacity(width * height * 3);
+    for y in 0..height {
+        for x in 0..width {
+            rgb.extend_from_slice(&[
+                (x * 255 / width.max(2).saturating_sub(1).max(1)) as u8,
+                (y * 255 / height.max(2).saturating_sub(1).max(1)) as u8,
+                ((x + y) * 3 % 256) as u8,
+            ]);
+        }
+    }
+    rgb
+}
+
+/// An image with the given channels, each filled by `f(channel, pixel)`.
+pub fn make_image(
+    width: usize,
+    height: usize,
+    channels: &[(&str, SampleType)],
+    mut f: impl FnMut(usize, usize) -> f32,
+) -> Image {
+    let mut image = Image::new(width, height);
+    for (c, (name, sample_type)) in channels.iter().enumerate() {
+        let data = (0..width * height).map(|i| f(c, i)).collect();
+        image.push_channel(*name, *sample_type, data).unwrap();
+    }
+    image
+}
+
+/// Writes an image as OpenEXR with our writer.
+pub fn write_exr(path: &Path, image: &Image) {
+    imgtool::write_exr(path, image, &imgtool::ExrOptions::default()).unwrap();
+}
+
+/// The path of an OpenImageIO tool, or `None` (with a message) when it is
+/// not installed. Under CI (`CI=true`) a missing tool fails the test: the
+/// agreement tests must not pass by skipping there.
+pub fn oiio_tool(name: &str) -> Option<PathBuf> {
+    let found = std::env::var_os("PATH")
+        .and_then(|paths| std::env::split_paths(&paths).map(|dir| dir.join(name)).find(|p| p.is_file()));
+    if found.is_none() {
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("`{name}` not found but CI=true: install openimageio-tools");
+        }
+        eprintln!("skipping: `{name}` not found (apt-get install openimageio-tools)");
+    }
+    found
+}
