@@ -2,6 +2,7 @@
 
 mod harness;
 
+mod course_cli;
 mod course_reference;
 mod interop;
 mod passes;
