@@ -301,7 +301,12 @@ pub fn out_dir(path: &Path, options: &LoadOptions) -> Result<Option<PathBuf>> {
 /// Reads a job file into its jobs.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Vec<Job>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let raw: RawFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+    load_str(path, &text, options)
+}
+
+/// Parses job-file text as if read from `path` (touches no file; the fuzz target's entry).
+pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<Vec<Job>> {
+    let raw: RawFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
     let mut overrides = RawJob::default();
     for item in &options.overrides {
         let (key, value) =
