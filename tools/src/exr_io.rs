@@ -22,7 +22,8 @@ pub struct ExrOptions {
     pub all_float: bool,
     /// One part per layer instead of one part with dotted names (opt-in).
     pub multi_part: bool,
-    /// Text attributes to add to the header, e.g. `("raytracer/scene", …)`.
+    /// Text attributes to add to the header, e.g. `("raytracer/scene", …)`;
+    /// `software` sets the standard attribute (default `imgtool`).
     pub attributes: Vec<(String, String)>,
 }
 
@@ -131,6 +132,12 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
             let mut layer_attributes = LayerAttributes::named(layer_name.as_str());
             layer_attributes.software_name = Some(Text::from("imgtool"));
             for (k, v) in &options.attributes {
+                // `software` is a standard attribute: a caller's value
+                // replaces ours rather than becoming a custom duplicate.
+                if k == "software" {
+                    layer_attributes.software_name = Some(Text::from(v.as_str()));
+                    continue;
+                }
                 layer_attributes.other.insert(Text::from(k.as_str()), AttributeValue::Text(Text::from(v.as_str())));
             }
             let list =
@@ -220,14 +227,19 @@ mod tests {
     #[test]
     fn multi_part_round_trip_and_float_option() {
         let path = scratch("parts.exr");
-        let options =
-            ExrOptions { all_float: true, multi_part: true, attributes: vec![("imgtool/test".into(), "yes".into())] };
+        let options = ExrOptions {
+            all_float: true,
+            multi_part: true,
+            attributes: vec![("imgtool/test".into(), "yes".into()), ("software".into(), "raytracer 0.1".into())],
+        };
         write_exr(&path, &layered(), &options).unwrap();
         let back = crate::load(&path).unwrap();
         assert_eq!(back.parts, 4);
         assert_eq!(back.channel("direct.G"), layered().channel("direct.G"));
         assert!(back.channels.iter().all(|c| c.sample_type == SampleType::F32));
-        assert!(back.attributes.iter().any(|(k, v)| k.ends_with("imgtool/test") && v == "yes"));
+        let has = |key: &str, value: &str| back.attributes.iter().any(|(k, v)| k.ends_with(key) && v == value);
+        assert!(has("imgtool/test", "yes"));
+        assert!(has("software", "raytracer 0.1"));
     }
 
     #[test]
