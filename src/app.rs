@@ -23,6 +23,20 @@ pub fn exit_code(error: &Error) -> u8 {
     }
 }
 
+/// Appends a formatted line to a report buffer.
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// Prints a report to stdout; a closed pipe (`raytracer info … | head`) is not an error.
+fn emit(text: &str) {
+    use std::io::Write as _;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
 /// Runs an invocation.
 pub fn run(invocation: Invocation) -> ExitCode {
     let result = match invocation {
@@ -107,6 +121,7 @@ fn render_file(
 /// `raytracer check`: parses every scene and mesh, checks every output folder is
 /// writable, and lists the jobs; renders nothing.
 fn check(path: &Path) -> Result<(), Error> {
+    let mut out = String::new();
     let jobs = file::load(path, &LoadOptions::default())?;
     for job in &jobs {
         job.check_size()?;
@@ -114,7 +129,7 @@ fn check(path: &Path) -> Result<(), Error> {
         for out in job.outputs() {
             check_writable(&out)?;
         }
-        println!(
+        outln!(out, 
             "{}: {} {}x{} bounces {} weight {} -> {}",
             job.name,
             job.scene.display(),
@@ -125,10 +140,11 @@ fn check(path: &Path) -> Result<(), Error> {
             job.outputs().iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         );
         for warning in desc.warnings {
-            println!("  warning: {warning}");
+            outln!(out, "  warning: {warning}");
         }
     }
-    println!("{} jobs OK", jobs.len());
+    outln!(out, "{} jobs OK", jobs.len());
+    emit(&out);
     Ok(())
 }
 
@@ -185,25 +201,39 @@ pub fn summary(report: &JobReport) -> String {
 }
 
 fn info(path: &std::path::Path) -> Result<(), Error> {
+    let mut out = String::new();
     let desc = scene::load(path)?;
     let world = crate::world::World::build(&desc, 1, 1)?;
     let b = world.bounds();
     let origin = world.origin;
-    println!("scene: {}", path.display());
-    println!("camera: {:?}", desc.camera);
-    println!("objects: {} ({} triangles, {} planes)", desc.objects.len(), desc.triangle_count(), world.plane_count());
-    println!("lights: {}", desc.lights.len());
+    outln!(out, "scene: {}", path.display());
+    let c = &desc.camera;
+    let projection = match c.projection {
+        crate::scene::Projection::Orthographic { size } => format!("orthographic, size {size}"),
+        crate::scene::Projection::Perspective { angle_deg } => format!("perspective, angle {angle_deg}°"),
+    };
+    outln!(out, "camera: {projection}, center {:.4}, direction {:.4}, up {:.4}", c.center, c.direction, c.up);
+    outln!(out, "objects: {} ({} triangles, {} planes)", desc.objects.len(), desc.triangle_count(), world.plane_count());
+    outln!(out, "lights: {}", desc.lights.len());
     for light in &desc.lights {
-        println!("  {light:?}");
+        match light {
+            crate::scene::LightDesc::Directional { direction, color } => {
+                outln!(out, "  directional: direction {direction:.4}, color {color:.4}")
+            }
+            crate::scene::LightDesc::Point { position, color, attenuation } => {
+                outln!(out, "  point: position {position:.4}, color {color:.4}, attenuation {attenuation:?}")
+            }
+        }
     }
-    println!("materials: {}", desc.materials.len());
+    outln!(out, "materials: {}", desc.materials.len());
     if !b.is_empty() {
         let (min, max) = (origin + b.min.as_dvec3(), origin + b.max.as_dvec3());
-        println!("bounds (bounded primitives): {min:.4} .. {max:.4}");
+        outln!(out, "bounds (bounded primitives): {min:.4} .. {max:.4}");
     }
-    println!("acceleration: {}", if world.has_bvh() { "BVH" } else { "none (few primitives)" });
+    outln!(out, "acceleration: {}", if world.has_bvh() { "BVH" } else { "none (few primitives)" });
     for warning in &desc.warnings {
-        println!("warning: {warning}");
+        outln!(out, "warning: {warning}");
     }
+    emit(&out);
     Ok(())
 }

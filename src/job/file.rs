@@ -298,6 +298,22 @@ pub fn out_dir(path: &Path, options: &LoadOptions) -> Result<Option<PathBuf>> {
     Ok(raw.out_dir.map(|d| base.join(d)))
 }
 
+/// `a/b/../c` → `a/c`, lexically, so messages and headers name paths as a person would.
+fn tidy(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for part in path.components() {
+        match part {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    if out.as_os_str().is_empty() { PathBuf::from(".") } else { out }
+}
+
 /// Reads a job file into its jobs.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Vec<Job>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -394,8 +410,8 @@ fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec
                 s.replace("{suffix}", &suffix).replace("{bounces}", &b.to_string()).replace("{weight}", &w.to_string())
             };
             let job_name = expand_name(&name);
-            let outputs = |s: &str| out_base.join(expand_name(s).replace("{name}", &job_name));
-            resolve(raw, job_name.clone(), base.join(&scene), b, w, &outputs)
+            let outputs = |s: &str| tidy(&out_base.join(expand_name(s).replace("{name}", &job_name)));
+            resolve(raw, job_name.clone(), tidy(&base.join(&scene)), b, w, &outputs)
         })
         .collect()
 }

@@ -5,5 +5,6 @@ mod harness;
 mod course_cli;
 mod course_reference;
 mod interop;
+mod jobs;
 mod passes;
 mod scene_model;

@@ -1,0 +1,101 @@
+//! Job files: sweeps, selection, overrides, previews, tonemapping, `check` and `info`.
+
+use crate::harness::*;
+use std::path::Path;
+
+fn write_job(dir: &Path, body: &str) -> String {
+    let scene = repo("scenes/course/scene4_04_reflective_sphere.txt");
+    let text = format!("[defaults]\nsize = [40, 30]\nscene = {:?}\nshadows = true\n{body}", scene.to_str().unwrap());
+    std::fs::write(dir.join("jobs.toml"), text).unwrap();
+    "jobs.toml".to_string()
+}
+
+#[test]
+fn sweep_expands_into_one_job_per_value_with_suffixes() {
+    let dir = scratch();
+    let jobs = write_job(dir.path(), "[[job]]\nname = \"s{suffix}\"\nbounces = [0, 1, 2]\nsuffix = [\"a\", \"b\", \"c\"]\nldr = [\"{name}.tga\"]\n");
+    let out = raytracer(dir.path(), &["check", &jobs]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    for (name, bounces) in [("sa", 0), ("sb", 1), ("sc", 2)] {
+        assert!(stdout.contains(&format!("{name}: ")) && stdout.contains(&format!("bounces {bounces} ")), "{stdout}");
+    }
+    raytracer_ok(dir.path(), &[ "render", &jobs]);
+    let a = std::fs::read(dir.path().join("sa.tga")).unwrap();
+    let b = std::fs::read(dir.path().join("sb.tga")).unwrap();
+    assert_ne!(a, b, "one bounce of reflection must change the image");
+}
+
+#[test]
+fn sweep_names_can_use_the_swept_value() {
+    let dir = scratch();
+    let jobs = write_job(dir.path(), "[[job]]\nname = \"b{bounces}\"\nbounces = [0, 3]\nexr = \"{name}.exr\"\n");
+    raytracer_ok(dir.path(), &["render", &jobs]);
+    assert!(dir.path().join("b0.exr").exists() && dir.path().join("b3.exr").exists());
+    let attributes = load(&dir.path().join("b3.exr")).attributes;
+    assert!(attributes.iter().any(|(k, v)| k == "raytracer/bounces" && v.contains('3')), "{attributes:?}");
+}
+
+#[test]
+fn job_selection_and_overrides_apply() {
+    let dir = scratch();
+    let jobs = write_job(dir.path(), "[[job]]\nname = \"one\"\nldr = [\"{name}.tga\"]\n\n[[job]]\nname = \"two\"\nldr = [\"{name}.tga\"]\n");
+    raytracer_ok(dir.path(), &["render", &jobs, "--job", "two", "--set", "size=[8, 6]", "--set", "specular=blinn"]);
+    assert!(!dir.path().join("one.tga").exists());
+    let two = load(&dir.path().join("two.tga"));
+    assert_eq!((two.width, two.height), (8, 6));
+    let out = raytracer(dir.path(), &["render", &jobs, "--job", "three"]);
+    let (stderr, code) = stderr_and_code(&out);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no job named 'three'") && stderr.contains("one, two"), "{stderr}");
+}
+
+#[test]
+fn out_dir_and_previews_land_where_named() {
+    let dir = scratch();
+    let jobs = write_job(
+        dir.path(),
+        "[[job]]\nname = \"p\"\nexr = \"{name}.exr\"\npasses = \"all\"\npasses_ldr = [\"N\", \"Z\", \"shadow\", \"direct\"]\ndepth = { near = 5, far = 20 }\n",
+    );
+    let out = dir.path().join("elsewhere");
+    std::fs::create_dir(&out).unwrap();
+    raytracer_ok(dir.path(), &["render", &jobs, "--out-dir", out.to_str().unwrap()]);
+    for file in ["p.exr", "p.N.png", "p.Z.png", "p.shadow.png", "p.direct.png"] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+    let normals = load(&out.join("p.N.png"));
+    // (n + 1) / 2: the background (n = 0) is mid-grey.
+    assert!((normals.channel("R").unwrap()[0] - 127.0 / 255.0).abs() < 1e-6);
+}
+
+#[test]
+fn tonemap_settings_change_the_ldr_but_not_the_exr() {
+    let dir = scratch();
+    let jobs = write_job(
+        dir.path(),
+        "[[job]]\nname = \"course\"\nexr = \"{name}.exr\"\nldr = [\"{name}.png\"]\n\n\
+         [[job]]\nname = \"filmic\"\nexr = \"{name}.exr\"\nldr = [\"{name}.png\"]\ntonemap = { preset = \"filmic\", exposure = 1.0 }\n",
+    );
+    raytracer_ok(dir.path(), &["render", &jobs]);
+    let (a, b) = (load(&dir.path().join("course.exr")), load(&dir.path().join("filmic.exr")));
+    assert_eq!(a.channel("R"), b.channel("R"), "tonemapping must not touch the linear film");
+    assert_ne!(std::fs::read(dir.path().join("course.png")).unwrap(), std::fs::read(dir.path().join("filmic.png")).unwrap());
+}
+
+#[test]
+fn info_lists_what_the_scene_holds() {
+    let out = raytracer(&root(), &["info", "scenes/course/scene4_14_faceted_gem.txt"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    for needle in ["perspective, angle 15°", "110 triangles", "lights: 3", "materials: 2", "bounds", "BVH"] {
+        assert!(text.contains(needle), "info lacks {needle}:\n{text}");
+    }
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for args in [&["--help"][..], &["render", "--help"], &["check", "--help"], &["info", "--help"], &["bench", "--help"], &["tradeoff", "--help"]] {
+        let out = raytracer(&root(), args);
+        assert!(out.status.success() && !out.stdout.is_empty(), "{args:?}");
+    }
+}
