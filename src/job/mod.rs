@@ -180,6 +180,7 @@ impl Job {
         ]
         .into_iter()
         .map(|(k, v)| (format!("raytracer/{k}"), v))
+        .chain([("software".to_string(), format!("raytracer {}", env!("CARGO_PKG_VERSION")))])
         .collect()
     }
 }
