@@ -243,6 +243,22 @@ mod tests {
     }
 
     #[test]
+    fn same_names_in_later_parts_get_the_part_name() {
+        // Multi-part files from other tools often repeat R,G,B in each part.
+        let path = scratch("dup.exr");
+        let part = |name: &str, v: f32| {
+            let list = ["R", "G", "B"].iter().map(|c| AnyChannel::new(*c, FlatSamples::F32(vec![v; 4]))).collect();
+            Layer::new(Vec2(2, 2), LayerAttributes::named(name), ENCODING, AnyChannels::sort(list))
+        };
+        let attrs = ImageAttributes::new(IntegerBounds::from_dimensions(Vec2(2, 2)));
+        let file = exr::image::Image::from_layers(attrs, vec![part("beauty", 1.0), part("direct", 0.5)]);
+        file.write().to_file(&path).unwrap();
+        let back = crate::load(&path).unwrap();
+        assert_eq!(back.channel_names(), ["R", "G", "B", "direct.R", "direct.G", "direct.B"]);
+        assert_eq!(back.layer("direct").unwrap().channel("G"), Some(&[0.5; 4][..]));
+    }
+
+    #[test]
     fn garbage_is_a_decode_error_and_missing_a_read_error() {
         let path = scratch("garbage.exr");
         std::fs::write(&path, b"not an exr at all").unwrap();

@@ -37,10 +37,20 @@ pub fn run(a: &DiffArgs) -> anyhow::Result<Code> {
     let (Some(ref_dir), Some(test_dir)) = (&a.ref_dir, &a.test_dir) else {
         anyhow::bail!("batch mode needs --ref-dir and --test-dir");
     };
-    let references = matching_files(ref_dir, &a.glob)?;
-    let tests = matching_files(test_dir, &a.glob)?;
-    if let Some(dir) = &a.diff_out {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create heatmap folder {}", dir.display()))?;
+    // A folder that cannot be listed is unreadable input (4); one that
+    // cannot be created for heatmaps is an unwritable output (5).
+    let (references, tests) = match (matching_files(ref_dir, &a.glob), matching_files(test_dir, &a.glob)) {
+        (Ok(r), Ok(t)) => (r, t),
+        (Err(e), _) | (_, Err(e)) => {
+            super::report_error(&format!("{e:#}"));
+            return Ok(Code::Unreadable);
+        }
+    };
+    if let Some(dir) = &a.diff_out
+        && let Err(e) = std::fs::create_dir_all(dir)
+    {
+        super::report_error(&format!("cannot create heatmap folder {}: {e}", dir.display()));
+        return Ok(Code::WriteFailed);
     }
     let mut rows = Vec::new();
     for name in &references {

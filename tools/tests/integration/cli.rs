@@ -220,3 +220,36 @@ fn batch_mode_table_missing_files_and_worst_exit() {
     imgtool(&with_heat);
     assert!(heat.join("off.png.diff.png").is_file());
 }
+
+#[test]
+fn batch_with_unreadable_folder_is_exit_4() {
+    let dir = scratch("batch4");
+    let out = imgtool(&[
+        "diff".as_ref(),
+        "--ref-dir".as_ref(),
+        dir.join("nope").as_os_str(),
+        "--test-dir".as_ref(),
+        dir.as_os_str(),
+    ]);
+    assert_eq!(code(&out), 4, "{}", stderr(&out));
+}
+
+#[cfg(feature = "flip")]
+#[test]
+fn flip_mean_is_reported() {
+    let dir = scratch("flip");
+    let (a, b) = png_pair(&dir);
+    let out = imgtool(&["diff", &a, &b, "--flip", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&out).trim()).unwrap();
+    assert!(v["flip_mean"].as_f64().is_some_and(|f| f > 0.0), "{v}");
+}
+
+#[cfg(not(feature = "flip"))]
+#[test]
+fn flip_without_the_feature_says_how_to_get_it() {
+    let dir = scratch("noflip");
+    let (a, b) = png_pair(&dir);
+    let out = imgtool(&["diff", &a, &b, "--flip"]);
+    assert_eq!(code(&out), 64);
+    assert!(stderr(&out).contains("--features flip"), "{}", stderr(&out));
+}
