@@ -94,8 +94,9 @@ pub struct DiffArgs {
     /// Print one JSON object per comparison instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Also compute NVIDIA FLIP (LDR: inputs tonemapped with the course
-    /// preset); needs a build with the `flip` feature.
+    /// Also compute the mean NVIDIA FLIP error (LDR-FLIP: 8-bit inputs as
+    /// stored, float inputs as their clamped sRGB view); needs a build with
+    /// the `flip` feature.
     #[arg(long)]
     pub flip: bool,
 }

@@ -18,13 +18,18 @@
 //! Where ours deliberately differs from `idiff` 2.4:
 //! - a size or channel-set mismatch is an error (exit 3, as `idiff`
 //!   documents), not a comparison of the union;
+//! - a warn threshold below the fail threshold warns, as `idiff` documents
+//!   ("if none of the failure criteria are met, and yet some pixels are
+//!   still different, it will still give a WARNING"); 2.4 warns only when
+//!   some pixel is over the fail threshold (within `-failpercent`);
 //! - channels are matched by name, not by position;
 //! - a finite value against NaN or ±∞ (or +∞ against −∞) counts as over
 //!   every threshold with max error +∞; `idiff` 2.4 does not count the first
 //!   such value at all, so it can pass an image with a NaN. Equal non-finite
 //!   values (NaN and NaN, +∞ and +∞) match and add nothing.
 //!
-//! Relative MSE (ours) = mean of d² / (ref² + 0.01).
+//! Relative MSE (ours) = mean of d² / (ref² + 0.01). Per-channel metrics use
+//! the same definitions over one channel (PSNR with that channel's peak).
 
 mod heatmap;
 
