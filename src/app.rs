@@ -6,7 +6,7 @@ use crate::error::Error;
 use crate::job::file::{self, LoadOptions};
 use crate::job::{Job, JobReport};
 use crate::scene;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -40,7 +40,7 @@ fn emit(text: &str) {
 /// Runs an invocation.
 pub fn run(invocation: Invocation) -> ExitCode {
     let result = match invocation {
-        Invocation::Course(job) => run_one(&job).map(|_| ()),
+        Invocation::Course(job) => run_one(&job, &MultiProgress::new()).map(|_| ()),
         Invocation::Modern(cli) => match cli.command {
             Command::Info { scene } => info(&scene),
             Command::Check { jobs } => check(&jobs),
@@ -94,15 +94,14 @@ fn render_file(
             return ExitCode::from(exit_code(&e));
         }
     };
-    let total = progress_bar(jobs.len() as u64, "jobs");
+    let bars = MultiProgress::new();
+    let total = bars.add(progress_bar(jobs.len() as u64, "jobs"));
     let mut failed: Vec<(String, u8)> = Vec::new();
     for job in &jobs {
-        total.suspend(|| {
-            if let Err(e) = run_one(job) {
-                eprintln!("error: job '{}': {e}", job.name);
-                failed.push((job.name.clone(), exit_code(&e)));
-            }
-        });
+        if let Err(e) = run_one(job, &bars) {
+            let _ = bars.suspend(|| eprintln!("error: job '{}': {e}", job.name));
+            failed.push((job.name.clone(), exit_code(&e)));
+        }
         total.inc(1);
         if fail_fast && !failed.is_empty() {
             break;
@@ -170,16 +169,20 @@ pub fn progress_bar(rows: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Renders one job with a progress bar and prints its summary line.
-pub fn run_one(job: &Job) -> Result<JobReport, Error> {
-    let bar = progress_bar(job.height as u64, &job.name);
+/// Renders one job with a progress bar (above the file's, in `bars`) and prints its
+/// summary line.
+pub fn run_one(job: &Job, bars: &MultiProgress) -> Result<JobReport, Error> {
+    let bar = bars.insert(0, progress_bar(job.height as u64, &job.name));
     let report = job.run(&|rows| bar.inc(rows));
     bar.finish_and_clear();
+    bars.remove(&bar);
     let report = report?;
-    for warning in &report.warnings {
-        eprintln!("warning: {}: {warning}", job.scene.display());
-    }
-    eprintln!("{}", summary(&report));
+    bars.suspend(|| {
+        for warning in &report.warnings {
+            eprintln!("warning: {}: {warning}", job.scene.display());
+        }
+        eprintln!("{}", summary(&report));
+    });
     Ok(report)
 }
 
