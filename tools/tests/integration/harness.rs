@@ -92,7 +92,10 @@ pub fn oiio_tool(name: &str) -> Option<PathBuf> {
         if std::env::var("CI").is_ok_and(|v| v == "true") {
             panic!("`{name}` not found but CI=true: install openimageio-tools");
         }
-        eprintln!("skipping: `{name}` not found (apt-get install openimageio-tools)");
+        // Written to the real stderr, past libtest's capture, so the skip is
+        // seen even when the test passes.
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "skipping: `{name}` not found (apt-get install openimageio-tools)");
     }
     found
 }
