@@ -12,6 +12,7 @@
 //! Group { numObjects 1 MaterialIndex 0 Sphere { center 0 0 0 radius 1 } }
 //! ```
 
+pub mod harness;
 mod lexer;
 pub mod obj;
 mod parser;
@@ -21,7 +22,7 @@ use glam::{DMat4, DVec3, Vec3};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use parser::{Limits, parse_file, parse_str};
+pub use parser::{DEFAULT_LIMITS, Limits, parse_file, parse_str};
 
 /// Everything a scene file holds.
 #[derive(Debug, Clone)]
@@ -132,8 +133,19 @@ pub struct Object {
     pub world_from_object: DMat4,
     /// Index into [`SceneDesc::materials`].
     pub material: usize,
-    /// Where the object starts in the scene file.
-    pub span: Span,
+    /// The 1-based line where the object starts in [`SceneDesc::source`] (a line and a
+    /// column rather than a [`Span`], so that millions of objects do not each hold a
+    /// copy of the file name).
+    pub line: u32,
+    /// The 1-based column where the object starts.
+    pub col: u32,
+}
+
+impl Object {
+    /// Where the object starts, in `source` (the scene's [`SceneDesc::source`]).
+    pub fn span(&self, source: &Path) -> Span {
+        Span::new(source, self.line, self.col)
+    }
 }
 
 /// Object-space geometry.

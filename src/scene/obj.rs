@@ -5,25 +5,45 @@
 //! and the course's meshes need nothing beyond positions and faces; everything that
 //! is not geometry (`vn`, `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, comments) is skipped.
 
-use super::Mesh;
+use super::parser::quote;
+use super::{Limits, Mesh};
 use crate::error::{Error, Result, Span};
 use glam::DVec3;
+use std::io::Read;
 use std::path::Path;
 
-/// Reads a whole text file, refusing directories, files over `max_bytes` and non-UTF-8
-/// bytes (reported at their line and column).
-pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
+/// Reads a whole text file, refusing what is not a regular file (a directory, a
+/// device such as `/dev/zero`, which would never end), files over `max_bytes` and
+/// non-UTF-8 bytes (reported at their line and column). `what` names the kind of
+/// file in the size message ("scene", "mesh").
+pub fn read_text(path: &Path, max_bytes: u64, what: &str) -> Result<String> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         return Err(Error::io(path, std::io::Error::other("is a directory, not a file")));
     }
-    if meta.len() > max_bytes {
-        return Err(Error::io(
-            path,
-            std::io::Error::other(format!("the file is {} bytes; the limit is {max_bytes}", meta.len())),
-        ));
+    if !meta.is_file() {
+        return Err(Error::io(path, std::io::Error::other("is not a regular file (a device or a pipe?)")));
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let too_big = |len: u64| {
+        Error::io(
+            path,
+            std::io::Error::other(format!(
+                "the file is {len} bytes ({}); a {what} file may be at most {max_bytes} bytes ({})",
+                human_bytes(len),
+                human_bytes(max_bytes)
+            )),
+        )
+    };
+    if meta.len() > max_bytes {
+        return Err(too_big(meta.len()));
+    }
+    // Read at most one byte past the limit, in case the file grew after `metadata`.
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(max_bytes + 1).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
     String::from_utf8(bytes).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         let line = valid.iter().filter(|&&b| b == b'\n').count() as u32 + 1;
@@ -33,14 +53,26 @@ pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
     })
 }
 
-/// Loads the triangles of an OBJ file.
-pub fn load(path: &Path, max_triangles: usize, max_bytes: u64) -> Result<Mesh> {
-    let text = read_text(path, max_bytes)?;
-    parse(path, &text, max_triangles)
+/// `1.5 GiB`, `256 MiB`, `12 KiB`, `100 bytes`.
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
+    match UNITS.iter().find(|(_, size)| n >= *size) {
+        Some((unit, size)) if n % size == 0 => format!("{} {unit}", n / size),
+        Some((unit, size)) => format!("{:.1} {unit}", n as f64 / *size as f64),
+        None => format!("{n} bytes"),
+    }
+}
+
+/// Loads the triangles of an OBJ file, within `limits` (`max_mesh_bytes`,
+/// `max_primitives` triangles, `max_magnitude` per coordinate).
+pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
+    let text = read_text(path, limits.max_mesh_bytes, "mesh")?;
+    parse(path, &text, limits)
 }
 
 /// Parses OBJ text as read from `path`.
-pub fn parse(path: &Path, text: &str, max_triangles: usize) -> Result<Mesh> {
+pub fn parse(path: &Path, text: &str, limits: &Limits) -> Result<Mesh> {
+    let max_triangles = limits.max_primitives;
     let mut mesh = Mesh { path: path.to_path_buf(), ..Mesh::default() };
     let mut face = Vec::new();
     for (line_index, line) in text.lines().enumerate() {
@@ -56,11 +88,21 @@ pub fn parse(path: &Path, text: &str, max_triangles: usize) -> Result<Mesh> {
                         Error::at(&span_at(line.len()), format!("expected 3 coordinates after 'v', found {axis}"))
                     })?;
                     *value = match word.parse::<f64>() {
-                        Ok(v) if v.is_finite() => v,
+                        Ok(v) if v.abs() <= limits.max_magnitude => v,
+                        Ok(v) if v.is_finite() => {
+                            return Err(Error::at(
+                                &span_at(offset),
+                                format!(
+                                    "{} is too large: coordinates are limited to ±{:e}",
+                                    quote(word),
+                                    limits.max_magnitude
+                                ),
+                            ));
+                        }
                         _ => {
                             return Err(Error::at(
                                 &span_at(offset),
-                                format!("expected a finite number, found '{word}'"),
+                                format!("expected a finite number, found {}", quote(word)),
                             ));
                         }
                     };
@@ -100,7 +142,7 @@ fn words_with_offsets(line: &str) -> impl Iterator<Item = (&str, usize)> {
 /// against the vertices read so far.
 fn vertex_index(word: &str, vertex_count: usize) -> std::result::Result<u32, String> {
     let first = word.split('/').next().unwrap_or("");
-    let index: i64 = first.parse().map_err(|_| format!("expected a vertex index, found '{word}'"))?;
+    let index: i64 = first.parse().map_err(|_| format!("expected a vertex index, found {}", quote(word)))?;
     let resolved = match index {
         0 => return Err("vertex index 0: OBJ indices start at 1".to_string()),
         i if i > 0 => i - 1,
@@ -116,12 +158,16 @@ fn vertex_index(word: &str, vertex_count: usize) -> std::result::Result<u32, Str
 mod tests {
     use super::*;
 
+    fn small() -> Limits {
+        Limits { max_primitives: 1000, ..Limits::default() }
+    }
+
     fn parse_ok(text: &str) -> Mesh {
-        parse(Path::new("m.obj"), text, 1000).unwrap()
+        parse(Path::new("m.obj"), text, &small()).unwrap()
     }
 
     fn parse_err(text: &str) -> String {
-        parse(Path::new("m.obj"), text, 1000).unwrap_err().to_string()
+        parse(Path::new("m.obj"), text, &small()).unwrap_err().to_string()
     }
 
     #[test]
@@ -150,7 +196,8 @@ mod tests {
 
     #[test]
     fn triangle_limit_is_enforced() {
-        let err = parse(Path::new("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\n", 1).unwrap_err();
+        let limits = Limits { max_primitives: 1, ..Limits::default() };
+        let err = parse(Path::new("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\n", &limits).unwrap_err();
         assert!(err.to_string().contains("more than 1 triangles"), "{err}");
     }
 }

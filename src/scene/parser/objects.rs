@@ -1,0 +1,240 @@
+//! Objects: `Group`, `Transform` and the shapes. Nesting recurses, but never past
+//! [`super::Limits::max_depth`] levels, checked before each nested block is entered.
+
+use super::{LATER_ASSIGNMENTS, Parser, describe};
+use crate::error::{Error, Result};
+use crate::scene::lexer::Token;
+use crate::scene::{Object, Shape, obj};
+use glam::{DMat4, DVec3, DVec4};
+use std::sync::Arc;
+
+impl<'a> Parser<'a> {
+    pub(super) fn group(&mut self, world_from_group: DMat4, depth: usize) -> Result<()> {
+        self.open("Group")?;
+        let (count, count_span) = self.count("numObjects")?;
+        let mut seen = 0usize;
+        loop {
+            let token = self.lex.expect_any("an object, MaterialIndex or '}'")?;
+            match token.text {
+                "}" => break,
+                "MaterialIndex" | "materialIndex" => {
+                    let value = self.lex.expect_any("a material index")?;
+                    let span = self.lex.span(&value);
+                    let index = value.text.parse::<usize>().map_err(|_| {
+                        Error::at(
+                            &span,
+                            format!(
+                                "expected a material index (a whole number) after 'MaterialIndex', found {}",
+                                describe(&value)
+                            ),
+                        )
+                    })?;
+                    self.material_uses.push((index, span));
+                    self.current_material = Some(index);
+                }
+                _ => {
+                    seen += 1;
+                    if seen > count {
+                        return Err(self.error(&token, format!("more objects than numObjects {count}")));
+                    }
+                    self.object(&token, world_from_group, depth)?;
+                }
+            }
+        }
+        if seen != count {
+            return Err(Error::at(&count_span, format!("numObjects is {count} but the group holds {seen}")));
+        }
+        Ok(())
+    }
+
+    fn object(&mut self, keyword: &Token<'a>, world_from_parent: DMat4, depth: usize) -> Result<()> {
+        if depth > self.limits.max_depth {
+            return Err(self.error(keyword, format!("objects nested deeper than {} levels", self.limits.max_depth)));
+        }
+        let shape = match keyword.text {
+            "Group" => return self.group(world_from_parent, depth + 1),
+            "Transform" => return self.transform(keyword, world_from_parent, depth + 1),
+            "Sphere" => self.sphere(keyword)?,
+            "Plane" => self.plane()?,
+            "Triangle" => self.triangle()?,
+            "TriangleMesh" => self.mesh(keyword)?,
+            other if LATER_ASSIGNMENTS.contains(&other) => {
+                return Err(self.error(keyword, format!("'{other}' (a later course assignment) is not supported")));
+            }
+            _ => {
+                return Err(self.error(
+                    keyword,
+                    format!(
+                        "expected an object (Group, Transform, Sphere, Plane, Triangle, TriangleMesh) or MaterialIndex, found {}",
+                        describe(keyword)
+                    ),
+                ));
+            }
+        };
+        let material = self.current_material.ok_or_else(|| {
+            self.error(keyword, format!("'{}' comes before any MaterialIndex: it has no material", keyword.text))
+        })?;
+        self.primitives += match &shape {
+            Shape::Mesh(mesh) => mesh.triangles.len().max(1),
+            _ => 1,
+        };
+        if self.primitives > self.limits.max_primitives {
+            return Err(
+                self.error(keyword, format!("the scene holds more than {} primitives", self.limits.max_primitives))
+            );
+        }
+        self.objects.push(Object {
+            shape,
+            world_from_object: world_from_parent,
+            material,
+            line: keyword.line,
+            col: keyword.col,
+        });
+        Ok(())
+    }
+
+    /// Refuses a transform `m` that cannot be inverted or is projective, and one whose
+    /// composition with its parents leaves the bounded range (a chain of nested
+    /// `UniformScale 0.001` is fine one by one and singular together).
+    fn check_transform(&self, keyword: &Token<'a>, m: &DMat4, composed: &DMat4) -> Result<DMat4> {
+        if m.row(3) != DVec4::new(0.0, 0.0, 0.0, 1.0) {
+            return Err(self.error(keyword, "the transform is projective (bottom row is not 0 0 0 1)"));
+        }
+        let bounded =
+            |m: &DMat4| m.is_finite() && m.to_cols_array().iter().all(|v| v.abs() <= self.limits.max_magnitude);
+        let det = m.determinant();
+        if !det.is_finite() || det.abs() < 1e-300 || !m.inverse().is_finite() {
+            return Err(self.error(keyword, "the transform is singular (it flattens space): it cannot be inverted"));
+        }
+        if !bounded(composed) || !bounded(&composed.inverse()) {
+            return Err(self.error(
+                keyword,
+                format!(
+                    "the transforms down to here scale by more than {:e} (or less than its inverse): \
+                     the object would be degenerate in single precision",
+                    self.limits.max_magnitude
+                ),
+            ));
+        }
+        Ok(*composed)
+    }
+
+    fn sphere(&mut self, keyword: &Token<'a>) -> Result<Shape> {
+        self.open("Sphere")?;
+        let (mut center, mut radius) = (DVec3::ZERO, None);
+        self.fields("Sphere", |p, t| {
+            match t.text {
+                "center" => center = p.vec3("center")?,
+                "radius" => {
+                    let r = p.number("radius")?;
+                    if !(r > 0.0) {
+                        return Err(p.error(t, format!("radius {r} must be positive")));
+                    }
+                    radius = Some(r);
+                }
+                _ => return Ok(false),
+            }
+            Ok(true)
+        })?;
+        let radius = radius.ok_or_else(|| self.error(keyword, "Sphere has no radius"))?;
+        Ok(Shape::Sphere { center, radius })
+    }
+
+    fn plane(&mut self) -> Result<Shape> {
+        self.open("Plane")?;
+        let (mut normal, mut offset) = (DVec3::Y, 0.0);
+        self.fields("Plane", |p, t| {
+            match t.text {
+                "normal" => normal = p.unit("normal")?,
+                "offset" => offset = p.number("offset")?,
+                _ => return Ok(false),
+            }
+            Ok(true)
+        })?;
+        Ok(Shape::Plane { normal, offset })
+    }
+
+    fn triangle(&mut self) -> Result<Shape> {
+        self.open("Triangle")?;
+        let mut vertices = [DVec3::ZERO; 3];
+        self.fields("Triangle", |p, t| {
+            match t.text {
+                "vertex0" => vertices[0] = p.vec3("vertex0")?,
+                "vertex1" => vertices[1] = p.vec3("vertex1")?,
+                "vertex2" => vertices[2] = p.vec3("vertex2")?,
+                _ => return Ok(false),
+            }
+            Ok(true)
+        })?;
+        Ok(Shape::Triangle { vertices })
+    }
+
+    fn mesh(&mut self, keyword: &Token<'a>) -> Result<Shape> {
+        self.open("TriangleMesh")?;
+        let mut file = None;
+        self.fields("TriangleMesh", |p, t| {
+            match t.text {
+                "obj_file" => {
+                    let name = p.lex.expect_any("a file name after 'obj_file'")?;
+                    if name.text == "}" {
+                        return Err(p.error(&name, "expected a file name after 'obj_file', found '}'"));
+                    }
+                    file = Some((name.text.to_string(), p.lex.span(&name)));
+                }
+                _ => return Ok(false),
+            }
+            Ok(true)
+        })?;
+        let (name, span) = file.ok_or_else(|| self.error(keyword, "TriangleMesh has no obj_file"))?;
+        let path = self.dir.join(&name);
+        if let Some(mesh) = self.meshes.get(&path) {
+            return Ok(Shape::Mesh(mesh.clone()));
+        }
+        let mesh =
+            obj::load(&path, &self.limits).map_err(|e| Error::at(&span, format!("cannot load mesh '{name}': {e}")))?;
+        let mesh = Arc::new(mesh);
+        self.meshes.insert(path, mesh.clone());
+        Ok(Shape::Mesh(mesh))
+    }
+
+    fn transform(&mut self, keyword: &Token<'a>, world_from_parent: DMat4, depth: usize) -> Result<()> {
+        self.open("Transform")?;
+        let mut m = DMat4::IDENTITY;
+        loop {
+            let token = self.lex.expect_any("a transform operation or an object")?;
+            let op = match token.text {
+                "Translate" => DMat4::from_translation(self.vec3("Translate")?),
+                "Scale" => DMat4::from_scale(self.vec3("Scale")?),
+                "UniformScale" => DMat4::from_scale(DVec3::splat(self.number("UniformScale")?)),
+                "XRotate" => DMat4::from_rotation_x(self.number("XRotate")?.to_radians()),
+                "YRotate" => DMat4::from_rotation_y(self.number("YRotate")?.to_radians()),
+                "ZRotate" => DMat4::from_rotation_z(self.number("ZRotate")?.to_radians()),
+                "Rotate" => {
+                    self.open("Rotate")?;
+                    let axis = self.unit("Rotate")?;
+                    let degrees = self.number("Rotate")?;
+                    self.close("Rotate")?;
+                    DMat4::from_axis_angle(axis, degrees.to_radians())
+                }
+                "Matrix" => {
+                    self.open("Matrix")?;
+                    let mut rows = [0.0; 16];
+                    for value in rows.iter_mut() {
+                        *value = self.number("Matrix")?;
+                    }
+                    self.close("Matrix")?;
+                    // Row by row in the file; glam stores columns, so transpose.
+                    m = DMat4::from_cols_array(&rows).transpose() * m;
+                    continue;
+                }
+                "}" => return Err(self.error(&token, "Transform has no object")),
+                _ => {
+                    let world_from_object = self.check_transform(keyword, &m, &(world_from_parent * m))?;
+                    self.object(&token, world_from_object, depth)?;
+                    return self.close("Transform");
+                }
+            };
+            m *= op;
+        }
+    }
+}
