@@ -21,7 +21,9 @@
 use super::{Job, Preview};
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Result};
-use crate::output::{ExrSettings, PreviewMapping};
+use crate::output::{ExrCompression, ExrSettings, PreviewMapping};
+use crate::filter::RawFilter;
+use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel, WeightNorm};
 use imgtool::tonemap::{Operator, Quantise, Tonemap, Transfer};
 use serde::Deserialize;
@@ -123,21 +125,6 @@ pub struct RawExr {
     pub compression: Option<ExrCompression>,
 }
 
-/// The lossless EXR compressions offered (never DWAA/DWAB: references must be exact).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ExrCompression {
-    /// Uncompressed.
-    None,
-    /// Run-length.
-    Rle,
-    /// zlib, one scan line per block.
-    Zips,
-    /// zlib, 16 scan lines per block (the default).
-    Zip,
-    /// Wavelet.
-    Piz,
-}
 
 /// The `depth` preview range.
 #[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
@@ -181,6 +168,12 @@ pub struct RawJob {
     pub shade_back: Option<bool>,
     /// `phong` or `blinn`.
     pub specular: Option<SpecularModel>,
+    /// Camera samples per pixel (default 1).
+    pub samples: Option<i64>,
+    /// `uniform` (default), `random` or `jittered`.
+    pub sampler: Option<SamplerKind>,
+    /// Reconstruction filter, `[job.filter]` (default: a box of radius ½).
+    pub filter: Option<RawFilter>,
     /// Name suffixes of a sweep's jobs, in order.
     pub suffix: Option<Vec<String>>,
     /// Passes written into the EXR.
@@ -252,6 +245,9 @@ impl RawJob {
             weight_norm,
             shade_back,
             specular,
+            samples,
+            sampler,
+            filter,
             suffix,
             passes,
             ldr,
@@ -441,6 +437,9 @@ fn resolve(
         weight_norm: raw.weight_norm.unwrap_or_default(),
         shade_back: raw.shade_back.unwrap_or(false),
         specular: raw.specular.unwrap_or_default(),
+        samples: sampler::resolve_samples(raw.samples, raw.sampler)?,
+        sampler: raw.sampler.unwrap_or_default(),
+        filter: raw.filter.map(|f| f.resolve()).transpose()?.unwrap_or_default(),
     };
     let exr_passes = match &raw.passes {
         None => PassSet::BEAUTY,

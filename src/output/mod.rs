@@ -4,5 +4,5 @@
 mod exr;
 mod ldr;
 
-pub use exr::{ExrSettings, write_exr};
+pub use exr::{ExrCompression, ExrSettings, write_exr};
 pub use ldr::{LdrFormat, PreviewMapping, write_ldr, write_preview};

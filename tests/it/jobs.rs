@@ -99,3 +99,14 @@ fn every_subcommand_has_help() {
         assert!(out.status.success() && !out.stdout.is_empty(), "{args:?}");
     }
 }
+
+#[test]
+fn exr_table_sets_compression_and_float() {
+    let dir = scratch();
+    let jobs = write_job(dir.path(), "[[job]]\nname = \"c\"\nexr = { path = \"{name}.exr\", compression = \"piz\", float = true }\n");
+    raytracer_ok(dir.path(), &["render", &jobs]);
+    let image = load(&dir.path().join("c.exr"));
+    let compression = image.attributes.iter().find(|(k, _)| k == "compression").map(|(_, v)| v.to_lowercase());
+    assert!(compression.as_deref().is_some_and(|c| c.contains("piz")), "{compression:?}");
+    assert!(image.channels.iter().all(|c| c.sample_type.to_string() == "float"));
+}

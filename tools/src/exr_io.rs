@@ -25,6 +25,39 @@ pub struct ExrOptions {
     /// Text attributes to add to the header, e.g. `("raytracer/scene", …)`;
     /// `software` sets the standard attribute (default `imgtool`).
     pub attributes: Vec<(String, String)>,
+    /// Lossless compression (default ZIP in 16-scanline blocks).
+    pub compression: ExrCompression,
+}
+
+/// The lossless compressions we write; never DWAA/DWAB or B44, which are lossy and
+/// would make references inexact.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExrCompression {
+    /// Uncompressed.
+    None,
+    /// Run-length.
+    Rle,
+    /// zlib, one scanline per block.
+    Zips,
+    /// zlib, 16 scanlines per block.
+    #[default]
+    Zip,
+    /// Wavelet.
+    Piz,
+}
+
+impl ExrCompression {
+    fn encoding(self) -> Encoding {
+        let compression = match self {
+            Self::None => Compression::Uncompressed,
+            Self::Rle => Compression::RLE,
+            Self::Zips => Compression::ZIP1,
+            Self::Zip => Compression::ZIP16,
+            Self::Piz => Compression::PIZ,
+        };
+        Encoding { compression, ..ENCODING }
+    }
 }
 
 /// Loads every part of an OpenEXR file (all must share one data window size).
@@ -141,12 +174,19 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
                 layer_attributes.other.insert(Text::from(k.as_str()), AttributeValue::Text(Text::from(v.as_str())));
             }
             let list =
-                channels.iter().map(|c| AnyChannel::new(c.name.as_str(), samples(c, options.all_float))).collect();
-            Layer::new(size, layer_attributes, ENCODING, AnyChannels::sort(list))
+                channels.iter().map(|c| linear_channel(c.name.as_str(), samples(c, options.all_float))).collect();
+            Layer::new(size, layer_attributes, options.compression.encoding(), AnyChannels::sort(list))
         })
         .collect();
     let file = exr::image::Image::from_layers(attributes, layers);
     atomic_write(path, |out| file.write().to_buffered(out))
+}
+
+/// A channel without the `pLinear` hint: the `exr` crate guesses it from the name and
+/// marks `direct.R` perceptually linear but not `R`; values are linear either way, and
+/// one rule for every channel keeps readers from treating layers differently.
+fn linear_channel(name: &str, samples: FlatSamples) -> AnyChannel<FlatSamples> {
+    AnyChannel { quantize_linearly: false, ..AnyChannel::new(name, samples) }
 }
 
 /// The encoding of every file we write.
@@ -225,12 +265,25 @@ mod tests {
     }
 
     #[test]
+    fn every_compression_round_trips_exactly() {
+        for compression in [ExrCompression::None, ExrCompression::Rle, ExrCompression::Zips, ExrCompression::Piz] {
+            let path = scratch(&format!("{compression:?}.exr"));
+            write_exr(&path, &layered(), &ExrOptions { compression, ..ExrOptions::default() }).unwrap();
+            let back = crate::load(&path).unwrap();
+            for c in &layered().channels {
+                assert_eq!(back.channel(&c.name), Some(&c.data[..]), "{compression:?} {}", c.name);
+            }
+        }
+    }
+
+    #[test]
     fn multi_part_round_trip_and_float_option() {
         let path = scratch("parts.exr");
         let options = ExrOptions {
             all_float: true,
             multi_part: true,
             attributes: vec![("imgtool/test".into(), "yes".into()), ("software".into(), "raytracer 0.1".into())],
+            compression: ExrCompression::Zip,
         };
         write_exr(&path, &layered(), &options).unwrap();
         let back = crate::load(&path).unwrap();

@@ -34,7 +34,7 @@ use std::path::Path;
 
 pub use crate::atomic::atomic_write;
 pub use crate::error::Error;
-pub use crate::exr_io::{ExrOptions, write_exr};
+pub use crate::exr_io::{ExrCompression, ExrOptions, write_exr};
 pub use crate::image::{Channel, Format, Image, SampleType, byte_to_f32, split_name};
 pub use crate::ldr::{write_png, write_png_rgba, write_tga};
 pub use crate::numfmt::format_g;

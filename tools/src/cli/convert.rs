@@ -22,7 +22,7 @@ pub fn run(a: &ConvertArgs) -> anyhow::Result<Code> {
             quantise: a.quantise.parse()?,
         },
         remap: a.remap.parse::<Remap>()?,
-        exr: ExrOptions { all_float: a.float, multi_part: a.multipart, attributes: Vec::new() },
+        exr: ExrOptions { all_float: a.float, multi_part: a.multipart, ..ExrOptions::default() },
     };
     // The output format is checked before the (maybe slow) load.
     if let Err(e) = imgtool::Format::from_path(&a.output) {
