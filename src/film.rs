@@ -1,7 +1,29 @@
-//! Per-pass linear f32 planes. Nothing is tonemapped here.
+//! Per-pass linear f32 planes, and the filtered sums they are made from. Nothing is
+//! tonemapped here.
+//!
+//! Every pass is reconstructed the same way: a pixel is `Σ w·v / Σ w` over the samples
+//! its filter reaches (see [`crate::filter`]), so linear relations between passes
+//! survive filtering. Since a camera ray that misses gives the background colour in
+//! the beauty and 0 in every breakdown pass, the invariant on a filtered film reads
+//! `beauty.RGB = direct + reflection + transmission + (1 − A)·background`, A being
+//! the filtered coverage; with one sample per pixel A is 0 or 1 and this is the
+//! unfiltered rule. Filtered normals (`N`) are averages, so shorter than 1 at edges.
+//!
+//! One pass is not averaged: `Z` is the depth of the pixel's own sample nearest its
+//! centre (ties go to the earlier sample), since a mean of two depths is a surface
+//! that is not there. A pixel whose filter weights all vanish (a tiny box or Gaussian
+//! missing every sample) takes every pass from that same nearest sample.
+//!
+//! Samples are summed into [`Splats`], one per band of rows with a halo as deep as the
+//! filter reaches, and the bands are added into the film in band order, so the film is
+//! the same bit for bit whatever thread filled which band.
 
 use crate::aov::{Aov, PassSet};
+use crate::filter::Filter;
 use crate::integrator::Sample;
+
+/// Most channels one pixel can hold (every pass).
+const MAX_CHANNELS: usize = 32;
 
 /// One pass's pixels, channel-interleaved, rows top to bottom.
 #[derive(Debug, Clone)]
@@ -41,63 +63,231 @@ impl Film {
         self.planes.iter().find(|p| p.aov == aov)
     }
 
-    /// Splits every plane into bands of `rows` rows that can be filled in parallel.
-    pub fn bands_mut(&mut self, rows: u32) -> Vec<Band<'_>> {
-        let band_pixels = rows.max(1) as usize * self.width as usize;
-        let count = (self.height as usize).div_ceil(rows.max(1) as usize);
-        let mut bands: Vec<Band<'_>> =
-            (0..count).map(|i| Band { first_row: i as u32 * rows.max(1), slices: Vec::new() }).collect();
-        for plane in &mut self.planes {
-            let channels = plane.aov.channels().len();
-            for (band, chunk) in bands.iter_mut().zip(plane.data.chunks_mut(band_pixels * channels)) {
-                band.slices.push((plane.aov, chunk));
+    /// The film the bands' sums make, normalised; `splats` must cover every row once
+    /// as own rows (as [`crate::render::render`] makes them).
+    pub fn from_splats(width: u32, height: u32, passes: PassSet, splats: &[Splats]) -> Film {
+        let stride = stride(passes);
+        let pixels = width as usize * height as usize;
+        let (mut sums, mut weights) = (vec![0.0f32; pixels * stride], vec![0.0f32; pixels]);
+        let mut film = Film::new(width, height, passes);
+        for band in splats {
+            let first = band.top as usize * width as usize;
+            for (i, (&w, s)) in band.weights.iter().zip(band.sums.chunks_exact(stride)).enumerate() {
+                let p = first + i;
+                if w != 0.0 {
+                    let dst = &mut sums[p * stride..(p + 1) * stride];
+                    if weights[p] == 0.0 {
+                        dst.copy_from_slice(s);
+                    } else {
+                        dst.iter_mut().zip(s).for_each(|(acc, v)| *acc += v);
+                    }
+                    weights[p] += w;
+                }
             }
         }
-        bands
+        let mut values = vec![0.0f32; stride];
+        let fallback = splats.iter().flat_map(|b| b.fallback.iter());
+        let mut fallback: Vec<(usize, &Sample)> = fallback.map(|(i, s)| (*i as usize, s)).collect();
+        fallback.sort_by_key(|(i, _)| *i);
+        for i in 0..pixels {
+            let w = weights[i];
+            if w > 0.0 {
+                for (v, s) in values.iter_mut().zip(&sums[i * stride..(i + 1) * stride]) {
+                    *v = s / w;
+                }
+            } else if let Ok(k) = fallback.binary_search_by_key(&i, |(p, _)| *p) {
+                sample_values(passes, fallback[k].1, &mut values);
+            } else {
+                values.fill(0.0);
+            }
+            film.store(i, &values);
+        }
+        for band in splats {
+            band.store_depth(&mut film);
+        }
+        film
+    }
+
+    /// Writes pixel `i` of every plane from an interleaved run of values.
+    fn store(&mut self, i: usize, values: &[f32]) {
+        let mut at = 0;
+        for plane in &mut self.planes {
+            let n = plane.aov.channels().len();
+            plane.data[i * n..(i + 1) * n].copy_from_slice(&values[at..at + n]);
+            at += n;
+        }
     }
 }
 
-/// A run of whole rows of every plane.
-pub struct Band<'a> {
-    /// The band's first row, counted from the top.
-    pub first_row: u32,
-    slices: Vec<(Aov, &'a mut [f32])>,
+/// Channels per pixel of `passes`, interleaved in [`Aov::ALL`] order.
+fn stride(passes: PassSet) -> usize {
+    passes.iter().map(|a| a.channels().len()).sum()
 }
 
-impl Band<'_> {
-    /// Writes the sample of pixel `index` (counted from the band's first pixel).
+/// Weighted sums of the samples of a band of own rows, over those rows and a halo.
+#[derive(Debug, Clone)]
+pub struct Splats {
+    width: u32,
+    height: u32,
+    passes: PassSet,
+    stride: usize,
+    /// First row held (image rows, 0 at the top).
+    top: u32,
+    /// First own row and number of own rows.
+    own: (u32, u32),
+    sums: Vec<f32>,
+    weights: Vec<f32>,
+    /// Z of each own pixel: its nearest sample's.
+    depth: Vec<f32>,
+    /// Own pixels (image index) with no weight from their own samples.
+    fallback: Vec<(u32, Sample)>,
+    values: [f32; MAX_CHANNELS],
+}
+
+impl Splats {
+    /// Zeroed sums for own rows `first..first + rows` of a `width × height` image and
+    /// `halo` rows above and below (clipped to the image).
+    pub fn new(width: u32, height: u32, passes: PassSet, first: u32, rows: u32, halo: u32) -> Self {
+        let top = first.saturating_sub(halo);
+        let bottom = (first + rows + halo).min(height);
+        let held = (bottom - top) as usize * width as usize;
+        let stride = stride(passes);
+        let own_pixels = if passes.contains(Aov::Depth) { rows as usize * width as usize } else { 0 };
+        Splats {
+            width,
+            height,
+            passes,
+            stride,
+            top,
+            own: (first, rows),
+            sums: vec![0.0; held * stride],
+            weights: vec![0.0; held],
+            depth: vec![0.0; own_pixels],
+            fallback: Vec::new(),
+            values: [0.0; MAX_CHANNELS],
+        }
+    }
+
+    /// Adds `sample`, taken at film position `(fx, fy)` (pixels, y down), to every
+    /// pixel `filter` reaches; returns the weight it gave to pixel `own` (x, row).
     #[inline]
-    pub fn store(&mut self, index: usize, sample: &Sample) {
-        for (aov, data) in &mut self.slices {
-            let channels = aov.channels().len();
-            write_pixel(*aov, &mut data[index * channels..(index + 1) * channels], sample);
+    pub fn add(&mut self, filter: &Filter, fx: f32, fy: f32, sample: &Sample, own: (u32, u32)) -> f32 {
+        sample_values(self.passes, sample, &mut self.values[..self.stride]);
+        let (x0, x1) = filter.span(fx, self.width);
+        let (y0, y1) = filter.span(fy, self.height);
+        let rows_held = (self.weights.len() / self.width.max(1) as usize) as u32;
+        if rows_held == 0 {
+            return 0.0;
         }
+        let (y0, y1) = (y0.max(self.top), y1.min(self.top + rows_held - 1));
+        let mut own_weight = 0.0;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let w = filter.weight(fx - (x as f32 + 0.5), fy - (y as f32 + 0.5));
+                if w == 0.0 {
+                    continue;
+                }
+                if (x, y) == own {
+                    own_weight = w;
+                }
+                let i = (y - self.top) as usize * self.width as usize + x as usize;
+                accumulate(&mut self.sums[i * self.stride..(i + 1) * self.stride], &mut self.weights[i], w, &self.values);
+            }
+        }
+        own_weight
+    }
+
+    /// Records what own pixel `(x, row)` keeps from its sample nearest the centre: its
+    /// Z, and everything if its own samples gave it no weight.
+    pub fn finish_pixel(&mut self, x: u32, row: u32, nearest: &Sample, own_weight: f32) {
+        let local = (row - self.own.0) as usize * self.width as usize + x as usize;
+        if let Some(z) = self.depth.get_mut(local) {
+            *z = nearest.depth;
+        }
+        if own_weight == 0.0 {
+            self.fallback.push((row * self.width + x, *nearest));
+        }
+    }
+
+    fn store_depth(&self, film: &mut Film) {
+        let Some(plane) = film.planes.iter_mut().find(|p| p.aov == Aov::Depth) else { return };
+        let first = self.own.0 as usize * self.width as usize;
+        plane.data[first..first + self.depth.len()].copy_from_slice(&self.depth);
     }
 }
 
-/// Copies the pass's values out of a sample; non-finite values (which a valid scene
-/// should never produce) become 0 so no reader ever sees NaN or Inf.
+/// Adds `w·values` to a pixel's sums and `w` to its weight. The first contribution is
+/// stored rather than added, so a lone sample keeps its exact bits (−0 stays −0, and
+/// one centre sample per pixel gives the unfiltered image bit for bit).
 #[inline]
-fn write_pixel(aov: Aov, out: &mut [f32], s: &Sample) {
-    let rgb = |out: &mut [f32], v: glam::Vec3A| out[..3].copy_from_slice(&v.to_array());
-    match aov {
-        Aov::Beauty => {
-            rgb(out, s.beauty);
-            out[3] = s.alpha;
+fn accumulate(sums: &mut [f32], weight: &mut f32, w: f32, values: &[f32]) {
+    if *weight == 0.0 {
+        for (acc, v) in sums.iter_mut().zip(values) {
+            *acc = w * v;
         }
-        Aov::Direct => rgb(out, s.direct),
-        Aov::Reflection => rgb(out, s.reflection),
-        Aov::Transmission => rgb(out, s.transmission),
-        Aov::Shadow => out[0] = s.shadow,
-        Aov::Normal => rgb(out, s.normal),
-        Aov::Depth => out[0] = s.depth,
-        Aov::Albedo => rgb(out, s.albedo),
-        Aov::DiffuseDirect => rgb(out, s.diffuse_direct),
-        Aov::SpecularDirect => rgb(out, s.specular_direct),
+    } else {
+        for (acc, v) in sums.iter_mut().zip(values) {
+            *acc += w * v;
+        }
     }
-    for v in out.iter_mut() {
-        if !v.is_finite() {
-            *v = 0.0;
+    *weight += w;
+}
+
+/// A sample's values for `passes`, interleaved in [`Aov::ALL`] order.
+#[inline]
+fn sample_values(passes: PassSet, s: &Sample, out: &mut [f32]) {
+    let mut at = 0;
+    for aov in passes.iter() {
+        let n = aov.channels().len();
+        let slot = &mut out[at..at + n];
+        let rgb = |slot: &mut [f32], v: glam::Vec3A| slot[..3].copy_from_slice(&v.to_array());
+        match aov {
+            Aov::Beauty => {
+                rgb(slot, s.beauty);
+                slot[3] = s.alpha;
+            }
+            Aov::Direct => rgb(slot, s.direct),
+            Aov::Reflection => rgb(slot, s.reflection),
+            Aov::Transmission => rgb(slot, s.transmission),
+            Aov::Shadow => slot[0] = s.shadow,
+            Aov::Normal => rgb(slot, s.normal),
+            Aov::Depth => slot[0] = s.depth,
+            Aov::Albedo => rgb(slot, s.albedo),
+            Aov::DiffuseDirect => rgb(slot, s.diffuse_direct),
+            Aov::SpecularDirect => rgb(slot, s.specular_direct),
         }
+        at += n;
+    }
+}
+
+/// True if every value of `s` that a pass reads is finite.
+pub fn is_finite(s: &Sample) -> bool {
+    [s.beauty, s.direct, s.reflection, s.transmission, s.normal, s.albedo, s.diffuse_direct, s.specular_direct]
+        .iter()
+        .all(|v| v.is_finite())
+        && s.alpha.is_finite()
+        && s.shadow.is_finite()
+        && s.depth.is_finite()
+}
+
+/// `s` with every non-finite value (which a valid scene should never produce) set to
+/// 0, so that no reader ever sees NaN or Inf and one bad sample cannot spread through
+/// the filter.
+pub fn sanitised(s: &Sample) -> Sample {
+    let v = |c: glam::Vec3A| glam::Vec3A::select(c.is_finite_mask(), c, glam::Vec3A::ZERO);
+    let f = |x: f32| if x.is_finite() { x } else { 0.0 };
+    Sample {
+        beauty: v(s.beauty),
+        alpha: f(s.alpha),
+        direct: v(s.direct),
+        reflection: v(s.reflection),
+        transmission: v(s.transmission),
+        diffuse_direct: v(s.diffuse_direct),
+        specular_direct: v(s.specular_direct),
+        albedo: v(s.albedo),
+        shadow: f(s.shadow),
+        normal: v(s.normal),
+        depth: f(s.depth),
+        rays: s.rays,
     }
 }

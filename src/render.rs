@@ -1,12 +1,16 @@
 //! Drives the integrator over the image in bands of rows spread across rayon's threads.
 //!
-//! Each pixel depends only on its own coordinates, so the film is the same bit for bit
-//! for any thread count or scheduling order. Samples go straight into the film's
-//! planes: no per-pixel record outlives its pixel.
+//! Each pixel's samples depend only on its own coordinates ([`crate::sampler`]), each
+//! band sums them into its own [`Splats`] (its rows plus a halo as deep as the filter
+//! reaches), and the bands are added up in band order; band sizes depend only on the
+//! settings. So the film is the same bit for bit for any thread count or scheduling
+//! order. With the defaults (one sample at the pixel centre, a box of radius ½) every
+//! pixel is exactly its centre sample.
 
 use crate::aov::PassSet;
-use crate::film::Film;
-use crate::integrator::Integrator;
+use crate::film::{self, Film, Splats};
+use crate::integrator::{Integrator, Sample};
+use crate::sampler::PixelSamples;
 use crate::settings::RenderSettings;
 use crate::world::World;
 use rayon::prelude::*;
@@ -20,6 +24,8 @@ const BAND_ROWS: u32 = 4;
 pub struct RenderStats {
     /// Rays traced (camera, shadow and secondary).
     pub rays: u64,
+    /// Samples that held NaN or ±∞ in some pass (stored as 0); 0 for a sound scene.
+    pub non_finite: u64,
 }
 
 /// Renders `world` into a new film holding `passes`. `progress` is called with the
@@ -33,22 +39,63 @@ pub fn render(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Film, RenderStats) {
     let integrator = Integrator::new(world, *settings, passes);
-    let rays = AtomicU64::new(0);
-    let mut film = Film::new(width, height, passes);
-    film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
-        let rows = BAND_ROWS.min(height - band.first_row);
-        let mut band_rays = 0u64;
-        for r in 0..rows {
-            // Row 0 is the top of the image; the camera's y runs bottom to top.
-            let y = (height - 1 - (band.first_row + r)) as f32;
-            for x in 0..width {
-                let sample = integrator.sample((x as f32 + 0.5) / width as f32, (y + 0.5) / height as f32);
-                band_rays += sample.rays as u64;
-                band.store((r * width + x) as usize, &sample);
+    let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
+    // A sample reaches at most ⌈reach + ½⌉ rows beyond its own; bands at least twice
+    // that deep keep the halo from outweighing the band.
+    let halo = (settings.filter.reach() + 0.5).ceil() as u32;
+    let band_rows = BAND_ROWS.max(2 * halo);
+    let bands: Vec<u32> = (0..height).step_by(band_rows as usize).collect();
+    let splats: Vec<Splats> = bands
+        .into_par_iter()
+        .map(|first| {
+            let rows = band_rows.min(height - first);
+            let mut splats = Splats::new(width, height, passes, first, rows, halo);
+            let mut counts = (0u64, 0u64);
+            for row in first..first + rows {
+                for x in 0..width {
+                    pixel(&integrator, settings, (width, height), (x, row), &mut splats, &mut counts);
+                }
             }
+            rays.fetch_add(counts.0, Ordering::Relaxed);
+            non_finite.fetch_add(counts.1, Ordering::Relaxed);
+            progress(rows as u64);
+            splats
+        })
+        .collect();
+    let film = Film::from_splats(width, height, passes, &splats);
+    (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
+}
+
+/// Traces and splats every sample of pixel `(x, row)` (row 0 at the top); `counts`
+/// gathers rays and non-finite samples.
+#[inline]
+fn pixel(
+    integrator: &Integrator<'_>,
+    settings: &RenderSettings,
+    (width, height): (u32, u32),
+    (x, row): (u32, u32),
+    splats: &mut Splats,
+    counts: &mut (u64, u64),
+) {
+    // The camera's y runs bottom to top.
+    let y = height - 1 - row;
+    let (mut nearest, mut nearest_d2, mut own_weight) = (Sample::default(), f32::INFINITY, 0.0);
+    for (sx, sy) in PixelSamples::new(settings.sampler, settings.samples, x, y) {
+        let raw = integrator.sample((x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32);
+        counts.0 += raw.rays as u64;
+        let sample = if film::is_finite(&raw) {
+            raw
+        } else {
+            counts.1 += 1;
+            film::sanitised(&raw)
+        };
+        // Film coordinates: x to the right, y down from the top of the image.
+        let (fx, fy) = (x as f32 + sx, row as f32 + (1.0 - sy));
+        own_weight += splats.add(&settings.filter, fx, fy, &sample, (x, row));
+        let d2 = (sx - 0.5).powi(2) + (sy - 0.5).powi(2);
+        if d2 < nearest_d2 {
+            (nearest, nearest_d2) = (sample, d2);
         }
-        rays.fetch_add(band_rays, Ordering::Relaxed);
-        progress(rows as u64);
-    });
-    (film, RenderStats { rays: rays.into_inner() })
+    }
+    splats.finish_pixel(x, row, &nearest, own_weight);
 }

@@ -1,5 +1,7 @@
 //! The settings a render needs, resolved and checked in one place.
 
+use crate::filter::Filter;
+use crate::sampler::SamplerKind;
 use serde::Deserialize;
 
 /// Which specular highlight to draw.
@@ -53,6 +55,12 @@ pub struct RenderSettings {
     pub shade_back: bool,
     /// Phong (seed) or Blinn (course reference) highlights.
     pub specular: SpecularModel,
+    /// Camera samples per pixel (`-uniform_samples N` etc.); 1 = the pixel centre.
+    pub samples: u32,
+    /// Where in the pixel they go.
+    pub sampler: SamplerKind,
+    /// How samples are weighed into pixels (`-box_filter R` etc.).
+    pub filter: Filter,
 }
 
 impl Default for RenderSettings {
@@ -64,6 +72,9 @@ impl Default for RenderSettings {
             weight_norm: WeightNorm::Course,
             shade_back: false,
             specular: SpecularModel::Phong,
+            samples: 1,
+            sampler: SamplerKind::Uniform,
+            filter: Filter::default(),
         }
     }
 }
