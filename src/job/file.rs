@@ -21,7 +21,7 @@
 use super::{Job, Preview};
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Result};
-use crate::output::{ExrSettings, PreviewMapping};
+use crate::output::{ExrCompression, ExrSettings, PreviewMapping};
 use crate::filter::RawFilter;
 use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel, WeightNorm};
@@ -125,21 +125,6 @@ pub struct RawExr {
     pub compression: Option<ExrCompression>,
 }
 
-/// The lossless EXR compressions offered (never DWAA/DWAB: references must be exact).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ExrCompression {
-    /// Uncompressed.
-    None,
-    /// Run-length.
-    Rle,
-    /// zlib, one scan line per block.
-    Zips,
-    /// zlib, 16 scan lines per block (the default).
-    Zip,
-    /// Wavelet.
-    Piz,
-}
 
 /// The `depth` preview range.
 #[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]
