@@ -5,6 +5,8 @@
 use crate::aov::{Aov, PassSet};
 use crate::job::{Job, Preview};
 use crate::output::{ExrSettings, PreviewMapping};
+use crate::filter::{Filter, FilterKind};
+use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel};
 use clap::{Parser, Subcommand};
 use imgtool::tonemap::Tonemap;
@@ -16,6 +18,8 @@ use std::path::PathBuf;
 /// Also accepts the course's command line verbatim:
 /// raytracer -input F -size W H -output F.tga [-shadows] [-bounces N] [-weight W]
 /// [-shade_back] [-depth DMIN DMAX F.tga] [-normals F.tga] [-specular phong|blinn]
+/// [-uniform_samples N | -random_samples N | -jittered_samples N]
+/// [-box_filter R | -tent_filter R | -gaussian_filter SIGMA]
 #[derive(Debug, Parser)]
 #[command(name = "raytracer", version, about, long_about = None)]
 pub struct Cli {
@@ -91,7 +95,8 @@ pub fn parse(args: Vec<OsString>) -> Result<Invocation, clap::Error> {
 }
 
 const COURSE_USAGE: &str = "usage: raytracer -input FILE -size W H -output FILE.tga [-shadows] [-bounces N] \
-[-weight W] [-shade_back] [-depth DMIN DMAX FILE.tga] [-normals FILE.tga] [-specular phong|blinn]";
+[-weight W] [-shade_back] [-depth DMIN DMAX FILE.tga] [-normals FILE.tga] [-specular phong|blinn] \
+[-uniform_samples N | -random_samples N | -jittered_samples N] [-box_filter R | -tent_filter R | -gaussian_filter S]";
 
 struct Args<'a> {
     words: &'a [OsString],
@@ -156,6 +161,8 @@ pub fn parse_course(words: &[OsString]) -> Result<Job, UsageError> {
                 }
                 settings.weight = w;
             }
+            "-uniform_samples" | "-random_samples" | "-jittered_samples" | "-box_filter" | "-tent_filter"
+            | "-gaussian_filter" => antialias_flag(flag, &mut args, &mut settings)?,
             "-specular" => {
                 settings.specular = match args.value(flag, "phong or blinn")? {
                     "phong" => SpecularModel::Phong,
@@ -204,6 +211,31 @@ pub fn parse_course(words: &[OsString]) -> Result<Job, UsageError> {
     })
 }
 
+/// The course's assignment 7 flags: a sampler with its sample count, or a filter with
+/// its radius (σ for the Gaussian), in pixels.
+fn antialias_flag(flag: &str, args: &mut Args<'_>, settings: &mut RenderSettings) -> Result<(), UsageError> {
+    let sampler = match flag {
+        "-uniform_samples" => Some(SamplerKind::Uniform),
+        "-random_samples" => Some(SamplerKind::Random),
+        "-jittered_samples" => Some(SamplerKind::Jittered),
+        _ => None,
+    };
+    if let Some(kind) = sampler {
+        let n: i64 = args.number(flag, "a whole number of samples")?;
+        settings.samples = sampler::resolve_samples(Some(n), Some(kind)).map_err(|e| UsageError(format!("{flag}: {e}")))?;
+        settings.sampler = kind;
+        return Ok(());
+    }
+    let kind = match flag {
+        "-box_filter" => FilterKind::Box,
+        "-tent_filter" => FilterKind::Tent,
+        _ => FilterKind::Gaussian,
+    };
+    let size = args.finite(flag, if kind == FilterKind::Gaussian { "a sigma" } else { "a radius" })?;
+    settings.filter = Filter::new(kind, f64::from(size)).map_err(|e| UsageError(format!("{flag}: {e}")))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,6 +256,27 @@ mod tests {
         assert_eq!(job.settings.bounces, 5);
         assert_eq!(job.settings.weight, 0.01);
         assert_eq!(job.ldr, vec![PathBuf::from("output4_14f.tga")]);
+    }
+
+    #[test]
+    fn antialiasing_flags_parse() {
+        let job = parse_course(&words("-input a -size 8 8 -output o.tga -jittered_samples 16 -tent_filter 1.5")).unwrap();
+        assert_eq!((job.settings.samples, job.settings.sampler), (16, SamplerKind::Jittered));
+        assert_eq!(job.settings.filter, Filter::Tent { radius: 1.5 });
+        let job = parse_course(&words("-input a -size 8 8 -output o.tga -random_samples 3 -gaussian_filter 0.4")).unwrap();
+        assert_eq!((job.settings.samples, job.settings.sampler), (3, SamplerKind::Random));
+        assert_eq!(job.settings.filter, Filter::Gaussian { sigma: 0.4 });
+        let job = parse_course(&words("-input a -size 8 8 -output o.tga")).unwrap();
+        assert_eq!((job.settings.samples, job.settings.filter), (1, Filter::Box { radius: 0.5 }));
+        for (line, message) in [
+            ("-uniform_samples 8", "-uniform_samples: uniform sampling needs a square"),
+            ("-random_samples 0", "-random_samples: samples 0 is outside"),
+            ("-box_filter -1", "-box_filter: box filter size -1 must be a positive number"),
+            ("-gaussian_filter x", "-gaussian_filter: expected a sigma, found 'x'"),
+        ] {
+            let err = parse_course(&words(&format!("-input a -size 8 8 -output o.tga {line}"))).unwrap_err();
+            assert!(err.0.starts_with(message), "{line}: {}", err.0);
+        }
     }
 
     #[test]
