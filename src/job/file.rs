@@ -30,8 +30,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// A value or a list of values (a sweep).
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum OneOrMany<T> {
     /// One value.
     One(T),
@@ -39,11 +38,90 @@ pub enum OneOrMany<T> {
     Many(Vec<T>),
 }
 
+/// By hand rather than `#[serde(untagged)]`, whose error ("did not match any variant")
+/// would hide the element's own message (e.g. "bounces -1 is outside 0..=64").
+impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for OneOrMany<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error as _;
+        match toml::Value::deserialize(deserializer)? {
+            toml::Value::Array(items) => items
+                .into_iter()
+                .map(|item| T::deserialize(item).map_err(|e| D::Error::custom(e.message())))
+                .collect::<std::result::Result<Vec<T>, _>>()
+                .map(OneOrMany::Many),
+            one => T::deserialize(one).map(OneOrMany::One).map_err(|e| D::Error::custom(e.message())),
+        }
+    }
+}
+
 impl<T: Clone> OneOrMany<T> {
     fn values(&self) -> Vec<T> {
         match self {
             OneOrMany::One(v) => vec![v.clone()],
             OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// Reads a string key through `FromStr`, so a bad value is a TOML error at its key.
+fn parsed<'de, D, T>(deserializer: D) -> std::result::Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    let text = Option::<String>::deserialize(deserializer)?;
+    text.map(|t| t.parse().map_err(serde::de::Error::custom)).transpose()
+}
+
+/// `size = [w, h]`: both positive.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(try_from = "[i64; 2]")]
+pub struct Size {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl TryFrom<[i64; 2]> for Size {
+    type Error = String;
+    fn try_from([w, h]: [i64; 2]) -> std::result::Result<Self, String> {
+        match (u32::try_from(w), u32::try_from(h)) {
+            (Ok(width), Ok(height)) if width > 0 && height > 0 => Ok(Size { width, height }),
+            _ => Err(format!("size [{w}, {h}] is not a positive image size")),
+        }
+    }
+}
+
+/// `bounces`: a recursion depth in `0..=MAX_BOUNCES`.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(try_from = "i64")]
+pub struct Bounces(pub u32);
+
+impl TryFrom<i64> for Bounces {
+    type Error = String;
+    fn try_from(b: i64) -> std::result::Result<Self, String> {
+        if (0..=MAX_BOUNCES as i64).contains(&b) {
+            Ok(Bounces(b as u32))
+        } else {
+            Err(format!("bounces {b} is outside 0..={MAX_BOUNCES}"))
+        }
+    }
+}
+
+/// `weight`: a finite, non-negative cut-off.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(try_from = "f64")]
+pub struct Weight(pub f32);
+
+impl TryFrom<f64> for Weight {
+    type Error = String;
+    fn try_from(w: f64) -> std::result::Result<Self, String> {
+        if w.is_finite() && w >= 0.0 {
+            Ok(Weight(w as f32))
+        } else {
+            Err(format!("weight {w} must be a finite, non-negative number"))
         }
     }
 }
@@ -75,11 +153,14 @@ pub struct RawTonemap {
     /// Exposure in stops.
     pub exposure: Option<f32>,
     /// `clamp`, `reinhard`, `reinhard-extended:W`, `aces`, `agx`, `pbr-neutral`.
-    pub operator: Option<String>,
+    #[serde(default, deserialize_with = "parsed")]
+    pub operator: Option<Operator>,
     /// `none`, `srgb`, `gamma:G`.
-    pub transfer: Option<String>,
+    #[serde(default, deserialize_with = "parsed")]
+    pub transfer: Option<Transfer>,
     /// `truncate` or `round`.
-    pub quantise: Option<String>,
+    #[serde(default, deserialize_with = "parsed")]
+    pub quantise: Option<Quantise>,
 }
 
 /// Named tonemapping presets.
@@ -155,13 +236,13 @@ pub struct RawJob {
     /// The course scene, relative to the job file.
     pub scene: Option<String>,
     /// `[width, height]`.
-    pub size: Option<[i64; 2]>,
+    pub size: Option<Size>,
     /// Cast shadow rays.
     pub shadows: Option<bool>,
     /// Recursion depth (a list sweeps).
-    pub bounces: Option<OneOrMany<i64>>,
+    pub bounces: Option<OneOrMany<Bounces>>,
     /// Weight cut-off (a list sweeps).
-    pub weight: Option<OneOrMany<f64>>,
+    pub weight: Option<OneOrMany<Weight>>,
     /// How the weight is measured.
     pub weight_norm: Option<WeightNorm>,
     /// Flip normals to face the ray.
@@ -378,9 +459,10 @@ fn check_outputs(path: &Path, jobs: &[Job]) -> Result<()> {
 fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec<Job>, String> {
     let name = raw.name.clone().ok_or("missing required key 'name'")?;
     let scene = raw.scene.clone().ok_or("missing required key 'scene'")?;
-    let bounces = raw.bounces.clone().unwrap_or(OneOrMany::One(0)).values();
-    let weights = raw.weight.clone().unwrap_or(OneOrMany::One(0.0)).values();
-    let combos: Vec<(i64, f64)> = bounces.iter().flat_map(|&b| weights.iter().map(move |&w| (b, w))).collect();
+    let bounces = raw.bounces.clone().unwrap_or(OneOrMany::One(Bounces(0))).values();
+    let weights = raw.weight.clone().unwrap_or(OneOrMany::One(Weight(0.0))).values();
+    let combos: Vec<(u32, f32)> =
+        bounces.iter().flat_map(|&Bounces(b)| weights.iter().map(move |&Weight(w)| (b, w))).collect();
     if combos.is_empty() {
         return Err("a sweep list is empty".into());
     }
@@ -416,24 +498,15 @@ fn resolve(
     raw: &RawJob,
     name: String,
     scene: PathBuf,
-    bounces: i64,
-    weight: f64,
+    bounces: u32,
+    weight: f32,
     outputs: &dyn Fn(&str) -> PathBuf,
 ) -> std::result::Result<Job, String> {
-    let [w, h] = raw.size.ok_or("missing required key 'size'")?;
-    if w <= 0 || h <= 0 || w > u32::MAX as i64 || h > u32::MAX as i64 {
-        return Err(format!("size [{w}, {h}] is not a positive image size"));
-    }
-    if !(0..=MAX_BOUNCES as i64).contains(&bounces) {
-        return Err(format!("bounces {bounces} is outside 0..={MAX_BOUNCES}"));
-    }
-    if !(weight.is_finite() && weight >= 0.0) {
-        return Err(format!("weight {weight} must be a non-negative number"));
-    }
+    let Size { width, height } = raw.size.ok_or("missing required key 'size'")?;
     let settings = RenderSettings {
         shadows: raw.shadows.unwrap_or(false),
-        bounces: bounces as u32,
-        weight: weight as f32,
+        bounces,
+        weight,
         weight_norm: raw.weight_norm.unwrap_or_default(),
         shade_back: raw.shade_back.unwrap_or(false),
         specular: raw.specular.unwrap_or_default(),
@@ -457,8 +530,8 @@ fn resolve(
     Ok(Job {
         name,
         scene,
-        width: w as u32,
-        height: h as u32,
+        width,
+        height,
         settings,
         exr_passes,
         exr,
@@ -486,15 +559,9 @@ fn resolve_tonemap(raw: &RawTonemap) -> std::result::Result<Tonemap, String> {
         }
         tm.exposure = e;
     }
-    if let Some(op) = &raw.operator {
-        tm.operator = op.parse().map_err(|e| format!("tonemap operator: {e}"))?;
-    }
-    if let Some(t) = &raw.transfer {
-        tm.transfer = t.parse().map_err(|e| format!("tonemap transfer: {e}"))?;
-    }
-    if let Some(q) = &raw.quantise {
-        tm.quantise = q.parse().map_err(|e| format!("tonemap quantise: {e}"))?;
-    }
+    tm.operator = raw.operator.unwrap_or(tm.operator);
+    tm.transfer = raw.transfer.unwrap_or(tm.transfer);
+    tm.quantise = raw.quantise.unwrap_or(tm.quantise);
     Ok(tm)
 }
 

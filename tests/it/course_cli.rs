@@ -11,7 +11,7 @@ fn seed_command_lines_run_verbatim_and_match_the_job_file() {
         let path = entry.unwrap().path();
         std::fs::copy(&path, scenes.join(path.file_name().unwrap())).unwrap();
     }
-    let commands = std::fs::read_to_string(repo("scenes/course/seed-commands.txt")).unwrap();
+    let commands = std::fs::read_to_string(repo("scenes/course/seed-commands.list")).unwrap();
     let lines: Vec<&str> = commands.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 27);
     for line in &lines {
