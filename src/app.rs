@@ -121,35 +121,69 @@ fn render_file(
 /// writable, and lists the jobs; renders nothing.
 fn check(path: &Path) -> Result<(), Error> {
     let mut out = String::new();
-    let jobs = file::load(path, &LoadOptions::default())?;
+    let options = LoadOptions::default();
+    let jobs = file::load(path, &options)?;
+    let created = file::out_dir(path, &options)?.filter(|dir| !dir.exists());
+    let mut failed = 0;
     for job in &jobs {
-        job.check_size()?;
-        let desc = scene::load(&job.scene)?;
-        for out in job.outputs() {
-            check_writable(&out)?;
-        }
-        outln!(out, 
-            "{}: {} {}x{} bounces {} weight {} -> {}",
-            job.name,
-            job.scene.display(),
-            job.width,
-            job.height,
-            job.settings.bounces,
-            job.settings.weight,
-            job.outputs().iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-        );
-        for warning in desc.warnings {
-            outln!(out, "  warning: {warning}");
+        match check_job(job, created.as_deref()) {
+            Ok(warnings) => {
+                let outputs: Vec<String> = job.outputs().iter().map(|p| p.display().to_string()).collect();
+                outln!(
+                    out,
+                    "{}: {} {}x{} bounces {} weight {} -> {}",
+                    job.name,
+                    job.scene.display(),
+                    job.width,
+                    job.height,
+                    job.settings.bounces,
+                    job.settings.weight,
+                    outputs.join(", ")
+                );
+                for warning in warnings {
+                    outln!(out, "  warning: {warning}");
+                }
+            }
+            Err(e) => {
+                outln!(out, "{}: error: {e}", job.name);
+                failed += 1;
+            }
         }
     }
-    outln!(out, "{} jobs OK", jobs.len());
+    if let Some(dir) = &created {
+        outln!(out, "{} will be created", dir.display());
+    }
+    if failed == 0 {
+        outln!(out, "{} jobs OK", jobs.len());
+    }
     emit(&out);
-    Ok(())
+    match failed {
+        0 => Ok(()),
+        n => Err(Error::Settings(format!("{n} of {} jobs have errors", jobs.len()))),
+    }
 }
 
-/// Probes that `out`'s folder exists and accepts a new file, leaving nothing behind.
-fn check_writable(out: &Path) -> Result<(), Error> {
-    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+/// Everything `check` verifies for one job; returns the scene's warnings.
+fn check_job(job: &Job, created: Option<&Path>) -> Result<Vec<String>, Error> {
+    job.check_size()?;
+    let desc = scene::load(&job.scene)?;
+    for out in job.outputs() {
+        check_writable(&out, created)?;
+    }
+    Ok(desc.warnings)
+}
+
+/// Probes that `out`'s folder exists and accepts a new file, leaving nothing behind. A
+/// folder under `created` (the job file's `out_dir`, made at render time) is probed at
+/// its nearest existing ancestor.
+fn check_writable(out: &Path, created: Option<&Path>) -> Result<(), Error> {
+    let mut dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if let Some(root) = created.filter(|root| dir.starts_with(root)) {
+        dir = root.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()).unwrap_or(Path::new("."));
+        if dir.as_os_str().is_empty() {
+            dir = Path::new(".");
+        }
+    }
     let probe = dir.join(format!(".raytracer-check.{}.tmp", std::process::id()));
     let fail = |e: std::io::Error| Error::Output {
         path: out.to_path_buf(),

@@ -367,12 +367,12 @@ fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
 /// The output folder a job file names (or `--out-dir`), to create before rendering.
 pub fn out_dir(path: &Path, options: &LoadOptions) -> Result<Option<PathBuf>> {
     if let Some(dir) = &options.out_dir {
-        return Ok(Some(dir.clone()));
+        return Ok(Some(tidy(dir)));
     }
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let raw: RawFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    Ok(raw.out_dir.map(|d| base.join(d)))
+    Ok(raw.out_dir.map(|d| tidy(&base.join(d))))
 }
 
 /// `a/b/../c` → `a/c`, lexically, so messages and headers name paths as a person would.
@@ -412,7 +412,7 @@ pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<Vec<Jo
     }
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let out_base = match (&options.out_dir, &raw.out_dir) {
-        (Some(dir), _) => dir.clone(),
+        (Some(dir), _) => tidy(dir),
         (None, Some(dir)) => base.join(dir),
         (None, None) => base.clone(),
     };
