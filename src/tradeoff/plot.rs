@@ -1,0 +1,142 @@
+//! The trade-off plot: render time (x) against RMSE (y), both log, one colour per
+//! sample count, hollow markers for the `max` weight norm, and the Pareto front drawn
+//! as a line with its points labelled. Text is drawn with DejaVu Sans, embedded from
+//! the `dejavu` crate, so no system font or fontconfig is needed.
+
+use super::Measurement;
+use crate::error::{Error, Result};
+use crate::settings::WeightNorm;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+const WIDTH: u32 = 1100;
+const HEIGHT: u32 = 760;
+/// Errors below this (a combination equal to the reference) sit on the floor of the
+/// log axis instead of at −∞.
+const ERROR_FLOOR: f64 = 1e-5;
+
+static FONT: Once = Once::new();
+
+fn register_font() -> Result<()> {
+    let mut result = Ok(());
+    FONT.call_once(|| {
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_err() {
+            result = Err(Error::Settings("the embedded plot font is invalid".into()));
+        }
+    });
+    result
+}
+
+fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output { path: path.to_path_buf(), message: format!("plot: {e}") }
+}
+
+/// A colour per sample count, cycling.
+fn colour(samples: u32) -> RGBColor {
+    const PALETTE: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(23, 190, 207),
+    ];
+    PALETTE[samples.max(1).ilog2() as usize / 2 % PALETTE.len()]
+}
+
+/// Draws `rows` (one job's measurements) into a PNG at `path`.
+pub fn draw(path: &Path, title: &str, rows: &[Measurement]) -> Result<()> {
+    register_font()?;
+    let mut buffer = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (WIDTH, HEIGHT)).into_drawing_area();
+        chart(&root, title, rows).map_err(|e| plot_error(path, e))?;
+        root.present().map_err(|e| plot_error(path, e))?;
+    }
+    imgtool::write_png(path, WIDTH as usize, HEIGHT as usize, &buffer).map_err(|e| plot_error(path, e))
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if lo.is_finite() { (lo / 1.5, hi * 1.5) } else { (1e-3, 1.0) }
+}
+
+/// A tick label: plain decimals, no float noise (0.3, not 0.30000000000000004).
+fn tick(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        let text = format!("{v:.4}");
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// A Pareto point's label: the settings that vary in a study.
+fn label(m: &Measurement) -> String {
+    let s = &m.settings;
+    let norm = if s.weight_norm == WeightNorm::Max { "max" } else { "course" };
+    format!("{} spp, {} bounces, w {} {norm}", s.samples, s.bounces, s.weight)
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let error = |m: &Measurement| m.rmse.max(ERROR_FLOOR);
+    let (x0, x1) = range(rows.iter().map(|m| m.seconds.max(1e-4)));
+    // Room on the right for the labels of the slowest points.
+    let x1 = x1 * 2.5;
+    let (y0, y1) = range(rows.iter().map(error));
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("{title}: render time against error (RMSE vs reference)"), ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("median render time (s, log)")
+        .y_desc("RMSE of clamped RGB (log)")
+        .x_labels(10)
+        .y_labels(10)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .light_line_style(WHITE.mix(0.0))
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()?;
+    let mut sample_counts: Vec<u32> = rows.iter().map(|m| m.settings.samples).collect();
+    sample_counts.sort_unstable();
+    sample_counts.dedup();
+    for &n in &sample_counts {
+        let c = colour(n);
+        let points: Vec<&Measurement> = rows.iter().filter(|m| m.settings.samples == n).collect();
+        chart
+            .draw_series(points.iter().map(|m| {
+                let filled = m.settings.weight_norm == WeightNorm::Course;
+                Circle::new((m.seconds.max(1e-4), error(m)), 5, if filled { c.filled() } else { c.stroke_width(2) })
+            }))?
+            .label(format!("{n} sample{}", if n == 1 { "" } else { "s" }))
+            .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
+    }
+    let mut front: Vec<&Measurement> = rows.iter().filter(|m| m.pareto).collect();
+    front.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
+    let red = RGBColor(214, 39, 40);
+    chart
+        .draw_series(LineSeries::new(front.iter().map(|m| (m.seconds.max(1e-4), error(m))), red.stroke_width(2)))?
+        .label("Pareto front (filled: course weight norm, hollow: max)")
+        .legend(move |(x, y)| PathElement::new(vec![(x - 10, y), (x + 10, y)], red.stroke_width(2)));
+    chart.draw_series(front.iter().map(|m| {
+        EmptyElement::at((m.seconds.max(1e-4), error(m)))
+            + Circle::new((0, 0), 8, red.stroke_width(2))
+            + Text::new(label(m), (8, -16), ("sans-serif", 13).into_font().color(&red))
+    }))?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()?;
+    Ok(())
+}
