@@ -206,6 +206,14 @@ pub fn progress_bar(rows: u64, label: &str) -> ProgressBar {
 /// Renders one job with a progress bar (above the file's, in `bars`) and prints its
 /// summary line.
 pub fn run_one(job: &Job, bars: &MultiProgress) -> Result<JobReport, Error> {
+    let outputs = job.outputs();
+    for removed in cleanup::remove_stale_temporaries(&outputs, cleanup::MIN_AGE) {
+        bars.suspend(|| eprintln!("note: removed {}, left by a render that was killed", removed.display()));
+    }
+    // A missing or read-only output folder fails now, not after minutes of rendering.
+    for out in &outputs {
+        check_writable(out, None)?;
+    }
     let bar = bars.insert(0, progress_bar(job.height as u64, &job.name));
     let report = job.run(&|rows| bar.inc(rows));
     bar.finish_and_clear();

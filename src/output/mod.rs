@@ -1,6 +1,7 @@
 //! Writing films: the multilayer EXR and 8-bit TGA/PNG images (tonemapped beauty and
 //! pass previews). Every file is written to a temporary name and renamed when complete.
 
+pub mod cleanup;
 mod exr;
 mod ldr;
 
