@@ -5,6 +5,7 @@ use crate::cli::{Command, Invocation};
 use crate::error::Error;
 use crate::job::file::{self, LoadOptions};
 use crate::job::{Job, JobReport};
+use crate::output::cleanup;
 use crate::scene;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::Path;
