@@ -106,14 +106,13 @@ impl Job {
     pub fn check_size(&self) -> Result<()> {
         let (w, h) = (self.width as u64, self.height as u64);
         if w == 0 || h == 0 {
-            return Err(Error::Settings(format!("job '{}': size {w}×{h} has no pixels", self.name)));
+            return Err(Error::Settings(format!("size {w}×{h} has no pixels")));
         }
         let pixels = w * h;
         let bytes = pixels * bytes_per_pixel(self.passes()).max(4) as u64;
         if pixels > MAX_PIXELS || bytes > MAX_FILM_BYTES {
             return Err(Error::Settings(format!(
-                "job '{}': size {w}×{h} ({pixels} pixels) would need {:.1} GiB of film; the limits are {MAX_PIXELS} pixels and {} GiB",
-                self.name,
+                "size {w}×{h} ({pixels} pixels) would need {:.1} GiB of film; the limits are {MAX_PIXELS} pixels and {} GiB",
                 bytes as f64 / (1u64 << 30) as f64,
                 MAX_FILM_BYTES >> 30
             )));
