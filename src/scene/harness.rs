@@ -28,11 +28,14 @@ pub fn fuzz_limits() -> Limits {
 
 /// Scene text (lexer, parser, and for scenes that load, build and render at 4×4).
 pub fn scene(data: &[u8]) -> Result<(), String> {
-    let text = String::from_utf8_lossy(data);
-    let path = Path::new("fuzz-scene.txt");
-    match parse_str(path, &text, &fuzz_limits()) {
+    scene_at(Path::new("fuzz-scene.txt"), &String::from_utf8_lossy(data))
+}
+
+/// Scene text as if read from `path` (its meshes resolve next to it).
+pub fn scene_at(path: &Path, text: &str) -> Result<(), String> {
+    match parse_str(path, text, &fuzz_limits()) {
         Ok(desc) => check_scene(&desc),
-        Err(e) => check_error(&e, path, &text),
+        Err(e) => check_error(&e, path, text),
     }
 }
 

@@ -2,6 +2,9 @@
 
 mod harness;
 
+mod atomic;
+mod bad_input;
+mod fuzz_props;
 mod course_cli;
 mod course_reference;
 mod interop;
