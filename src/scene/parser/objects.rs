@@ -1,11 +1,12 @@
 //! Objects: `Group`, `Transform` and the shapes. Nesting recurses, but never past
 //! [`super::Limits::max_depth`] levels, checked before each nested block is entered.
 
-use super::{LATER_ASSIGNMENTS, Parser, describe};
+use super::{LATER_ASSIGNMENTS, Parser, describe, quote};
 use crate::error::{Error, Result};
 use crate::scene::lexer::Token;
 use crate::scene::{Object, Shape, obj};
 use glam::{DMat4, DVec3, DVec4};
+use std::path::Path;
 use std::sync::Arc;
 
 impl<'a> Parser<'a> {
@@ -190,8 +191,8 @@ impl<'a> Parser<'a> {
         if let Some(mesh) = self.meshes.get(&path) {
             return Ok(Shape::Mesh(mesh.clone()));
         }
-        let mesh =
-            obj::load(&path, &self.limits).map_err(|e| Error::at(&span, format!("cannot load mesh '{name}': {e}")))?;
+        let mesh = obj::load(&path, &self.limits)
+            .map_err(|e| Error::at(&span, format!("cannot load mesh {}: {}", quote(&name), mesh_error(&e))))?;
         let mesh = Arc::new(mesh);
         self.meshes.insert(path, mesh.clone());
         Ok(Shape::Mesh(mesh))
@@ -236,5 +237,31 @@ impl<'a> Parser<'a> {
             };
             m *= op;
         }
+    }
+}
+
+/// Longest mesh path shown in a message; a longer one keeps its end (the file name).
+const PATH_CHARS: usize = 200;
+
+/// `path` for a message: whole, or its last [`PATH_CHARS`] characters after `…`.
+fn short_path(path: &Path) -> String {
+    let shown = path.display().to_string();
+    let count = shown.chars().count();
+    if count <= PATH_CHARS {
+        return shown;
+    }
+    let tail: String = shown.chars().skip(count - PATH_CHARS).collect();
+    format!("…{tail}")
+}
+
+/// A mesh's error with its path shortened: the scene text chose the name, so it may be
+/// a fuzzer's (or a script's) kilobytes of garbage.
+fn mesh_error(error: &Error) -> String {
+    match error {
+        Error::Io { path, source } => format!("{}: {source}", short_path(path)),
+        Error::Syntax { span, message } => {
+            format!("{}:{}:{}: {message}", short_path(&span.file), span.line, span.col)
+        }
+        other => other.to_string(),
     }
 }

@@ -91,3 +91,13 @@ fn limits_on_primitives_are_enforced_through_the_api() {
     let message = parse_str(Path::new("s.txt"), &text, &limits).unwrap_err().to_string();
     assert!(message.contains("more objects than numObjects 10"), "{message}");
 }
+
+#[test]
+fn a_kilobyte_mesh_name_gives_a_short_message() {
+    // Found by `cargo fuzz run scene`: the name was echoed twice, whole.
+    let name = "m".repeat(3000);
+    let text = with_group(&format!("Group {{ numObjects 1 MaterialIndex 0 TriangleMesh {{ obj_file {name} }} }}"));
+    let message = err(&text);
+    assert!(message.starts_with("s.txt:3:62: cannot load mesh 'mmmm"), "{message}");
+    assert!(message.chars().count() < 400, "{message}");
+}
