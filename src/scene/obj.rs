@@ -57,7 +57,7 @@ pub fn read_text(path: &Path, max_bytes: u64, what: &str) -> Result<String> {
 pub fn human_bytes(n: u64) -> String {
     const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
     match UNITS.iter().find(|(_, size)| n >= *size) {
-        Some((unit, size)) if n % size == 0 => format!("{} {unit}", n / size),
+        Some((unit, size)) if n.is_multiple_of(*size) => format!("{} {unit}", n / size),
         Some((unit, size)) => format!("{:.1} {unit}", n as f64 / *size as f64),
         None => format!("{n} bytes"),
     }

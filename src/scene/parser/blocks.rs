@@ -42,7 +42,7 @@ impl<'a> Parser<'a> {
             }
             Projection::Perspective { angle_deg: extent }
         } else {
-            if !(extent > 0.0) {
+            if extent <= 0.0 {
                 return Err(Error::at(&extent_span, format!("size {extent} must be positive")));
             }
             Projection::Orthographic { size: extent }
@@ -182,7 +182,7 @@ impl<'a> Parser<'a> {
                 }
                 "indexOfRefraction" => {
                     let ior = p.number("indexOfRefraction")?;
-                    if !(ior > 0.0) {
+                    if ior <= 0.0 {
                         return Err(p.error(t, format!("indexOfRefraction {ior} must be positive")));
                     }
                     m.ior = ior as f32;

@@ -261,7 +261,7 @@ impl<'a> Parser<'a> {
         let token = self.lex.peek();
         let v = self.vec3(after)?;
         let length = v.length();
-        if !(length > 0.0) || !length.is_finite() {
+        if length <= 0.0 || !length.is_finite() {
             let token = token.ok_or_else(|| Error::at(&self.lex.end_span(), "unexpected end of file"))?;
             return Err(self.error(&token, format!("'{after}' must not be a zero vector")));
         }

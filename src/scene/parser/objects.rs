@@ -128,7 +128,7 @@ impl<'a> Parser<'a> {
                 "center" => center = p.vec3("center")?,
                 "radius" => {
                     let r = p.number("radius")?;
-                    if !(r > 0.0) {
+                    if r <= 0.0 {
                         return Err(p.error(t, format!("radius {r} must be positive")));
                     }
                     radius = Some(r);
