@@ -1,9 +1,16 @@
-//! Acceleration: a bounding volume hierarchy over every bounded primitive.
+//! Acceleration: 4-wide bounding volume hierarchies over the bounded primitives.
 //!
-//! Binned surface-area-heuristic build, 32-byte nodes with both children adjacent,
-//! nearest-child-first traversal with a fixed stack (no allocation per ray), and an
-//! any-hit traversal for shadow rays that stops at the first occluder.
+//! A binned-SAH binary build ([`build`], parallel for large inputs) is collapsed into
+//! 4-wide nodes whose child boxes are tested at once ([`bvh4`]). Triangles live in
+//! blocks of four in BVH order and are tested four at a time by the watertight test
+//! ([`Triangles`]); spheres get their own, usually tiny, tree ([`Shapes`]). Small sets
+//! skip the tree altogether. Traversal allocates nothing and takes no lock.
 
-mod bvh;
+mod build;
+mod bvh4;
+mod shapes;
+mod triangles;
 
-pub use bvh::{Bvh, BvhStats, TraversalRay};
+pub use bvh4::{BoxRay, Bvh4, BvhStats, TooLarge};
+pub use shapes::{Shape, Shapes};
+pub use triangles::{TriangleSlotHit, Triangles};

@@ -1,16 +1,120 @@
 //! `raytracer bench`: ray-throughput benchmarks over OBJ meshes (see issue 7).
+//!
+//! ```text
+//! raytracer bench make-rays --mesh scenes/course/bunny_40k.obj --kind primary -o primary.bin
+//! raytracer bench rays --mesh scenes/course/bunny_40k.obj --rays primary.bin [--occluded] [--threads 2] [--json]
+//! ```
+//!
+//! The ray files are raw little-endian f32 ([`rayfile`]) so that another tracer can
+//! trace exactly the same rays and compare hit counts and Σ t.
+
+pub mod make;
+pub mod rayfile;
+pub mod trace;
 
 use crate::error::{Error, Result};
 use clap::Subcommand;
+use make::RayKind;
+use std::path::PathBuf;
 
 /// The benchmark subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
-    /// Placeholder until the ray benchmarks land.
-    Rays,
+    /// Trace a ray file against a mesh: build time, Mrays/s (median of 5 passes after a
+    /// warm-up), hits and Σ t.
+    Rays {
+        /// The OBJ mesh.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// The ray file (six little-endian f32 per ray: ox oy oz dx dy dz).
+        #[arg(long)]
+        rays: PathBuf,
+        /// Any-hit queries (shadow rays) instead of closest hits.
+        #[arg(long)]
+        occluded: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a ray file for a mesh: a 1000×1000 camera (`primary`) or random rays.
+    MakeRays {
+        /// The OBJ mesh.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// Which rays.
+        #[arg(long, value_enum)]
+        kind: RayKind,
+        /// Number of random rays.
+        #[arg(long, default_value_t = 1_000_000)]
+        n: usize,
+        /// Seed of the random rays.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The ray file to write.
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+    },
 }
 
+/// Most random rays one file may hold.
+const MAX_RANDOM_RAYS: usize = 100_000_000;
+
 /// Runs a benchmark subcommand.
-pub fn run(_command: BenchCommand) -> Result<()> {
-    Err(Error::Settings("bench is not implemented yet".into()))
+pub fn run(command: BenchCommand) -> Result<()> {
+    match command {
+        BenchCommand::Rays { mesh, rays, occluded, threads, json } => {
+            let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if threads == 0 {
+                return Err(Error::Settings("--threads must be at least 1".into()));
+            }
+            let report = trace::run(&mesh, &rays, occluded, threads)?;
+            if json {
+                println!("{}", trace::to_json(&report, &mesh, &rays));
+            } else {
+                print_report(&report, &mesh, &rays);
+            }
+            Ok(())
+        }
+        BenchCommand::MakeRays { mesh, kind, n, seed, output } => {
+            if kind == RayKind::Random && !(1..=MAX_RANDOM_RAYS).contains(&n) {
+                return Err(Error::Settings(format!("--n {n}: between 1 and {MAX_RANDOM_RAYS} rays")));
+            }
+            let triangles = trace::load_triangles(&mesh)?;
+            let sphere = make::bounding_sphere(&triangles);
+            let rays = match kind {
+                RayKind::Primary => make::primary(sphere),
+                RayKind::Random => make::random(sphere, n, seed),
+            };
+            rayfile::write(&output, &rays)?;
+            println!("{}: {} {kind:?} rays for {}", output.display(), rays.len(), mesh.display());
+            Ok(())
+        }
+    }
+}
+
+fn print_report(report: &trace::Report, mesh: &std::path::Path, rays: &std::path::Path) {
+    let query = if report.occluded { "occluded (any hit)" } else { "closest hit" };
+    println!("mesh: {} ({} triangles)", mesh.display(), report.triangles);
+    println!("rays: {} ({} rays), {query}, {} threads", rays.display(), report.rays, report.threads);
+    match report.bvh {
+        Some(s) => println!(
+            "build: {:.2} ms ({} nodes, {} leaves, depth {}, {} KiB)",
+            report.build_seconds * 1e3,
+            s.nodes,
+            s.leaves,
+            s.depth,
+            s.bytes / 1024
+        ),
+        None => println!("build: {:.2} ms (no tree: few triangles)", report.build_seconds * 1e3),
+    }
+    let passes: Vec<String> = report.pass_seconds.iter().map(|s| format!("{:.1}", s * 1e3)).collect();
+    println!("passes (ms): {}", passes.join(" "));
+    println!("{:.2} Mrays/s (median of {})", report.mrays_per_second(), report.pass_seconds.len());
+    println!("hits: {}", report.hits);
+    if !report.occluded {
+        println!("sum t: {:.3}", report.sum_t);
+    }
 }

@@ -1,13 +1,16 @@
 //! Rays and the render-time primitives (f32, camera-relative): triangles with a
-//! watertight test, spheres with a cancellation-free quadratic, planes, boxes.
+//! watertight test (also four at a time), spheres with a cancellation-free quadratic,
+//! planes, boxes.
 
 mod aabb;
 mod sphere;
 mod triangle;
+mod triangle4;
 
 pub use aabb::Aabb;
 pub use sphere::{InstancedSphere, Sphere};
-pub use triangle::{RayPre, Triangle};
+pub use triangle::{RayPre, Triangle, TriangleHit};
+pub use triangle4::{Hit4, RayPre4, Triangle4};
 
 use glam::Vec3A;
 

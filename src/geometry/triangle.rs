@@ -17,30 +17,38 @@ pub struct Triangle {
 /// the ray's largest direction component z, and the shear that maps the ray onto +z.
 #[derive(Debug, Clone, Copy)]
 pub struct RayPre {
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    shear: Vec3A,
+    pub(super) kx: usize,
+    pub(super) ky: usize,
+    pub(super) kz: usize,
+    pub(super) shear: Vec3A,
 }
 
 impl RayPre {
     /// The per-ray constants for `ray`.
     #[inline]
     pub fn new(ray: &Ray) -> Self {
-        let a = ray.dir.abs();
-        let kz = if a.x >= a.y && a.x >= a.z {
+        // Arrays rather than `Vec3A` indexing: a runtime index into a glam vector is a
+        // `match`, which made this setup a fifth of a short ray's cost.
+        let a = ray.dir.abs().to_array();
+        let kz = if a[0] >= a[1] && a[0] >= a[2] {
             0
-        } else if a.y >= a.z {
+        } else if a[1] >= a[2] {
             1
         } else {
             2
         };
-        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
-        if ray.dir[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let dz = ray.dir[kz];
-        RayPre { kx, ky, kz, shear: Vec3A::new(ray.dir[kx] / dz, ray.dir[ky] / dz, 1.0 / dz) }
+        let d = ray.dir.to_array();
+        let (kx, ky) = match (kz, d[kz] < 0.0) {
+            (0, false) => (1, 2),
+            (0, true) => (2, 1),
+            (1, false) => (2, 0),
+            (1, true) => (0, 2),
+            (_, false) => (0, 1),
+            (_, true) => (1, 0),
+        };
+        // One 4-wide division gives the same three quotients as three scalar ones.
+        let shear = Vec3A::new(d[kx], d[ky], 1.0) / Vec3A::splat(d[kz]);
+        RayPre { kx, ky, kz, shear }
     }
 }
 
@@ -144,7 +152,9 @@ mod tests {
         let b = Triangle { v: [Vec3A::ZERO, Vec3A::new(1.0, 1.0, 0.0), Vec3A::Y] };
         for i in 0..1000 {
             let s = i as f32 / 1000.0;
-            let origin = Vec3A::new(s, s, 3.0);
+            // The ray meets z = 0 at (s, s): on the diagonal, never past its (1, 1) end
+            // (the first version started at (s, s) and left the square for s > 0.77).
+            let origin = Vec3A::new(0.7 * s, 0.7 * s, 3.0);
             let dir = Vec3A::new(0.1 * s, 0.1 * s, -1.0).normalize();
             let hits = shoot(&a, origin, dir).is_some() as u32 + shoot(&b, origin, dir).is_some() as u32;
             assert!(hits >= 1, "ray {i} slipped through the shared edge");

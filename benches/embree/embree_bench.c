@@ -1,0 +1,168 @@
+/* Reference tool (never built by cargo or CI): traces a `raytracer bench` ray file
+ * with Intel Embree 3's C API, one rtcIntersect1/rtcOccluded1 per ray, and prints
+ * the same figures as `raytracer bench rays`: build time, Mrays/s (median of 5 timed
+ * passes after a warm-up), hits and the sum of hit distances.
+ *
+ *   apt-get install libembree-dev
+ *   cc -O2 -o embree_bench benches/embree/embree_bench.c -lembree3 -lpthread -lm
+ *   ./embree_bench MESH.obj RAYS.bin [--occluded] [--threads N]
+ *
+ * Vertices are read as double then rounded to float, as the renderer's loader does,
+ * so both tracers see the same f32 triangles. Faces: `f a b c ...` (v, v/vt, v//vn,
+ * v/vt/vn; negative indices), fanned into triangles. */
+#include <embree3/rtcore.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+typedef struct { float *v; size_t nv, cv; unsigned *f; size_t nf, cf; } Mesh;
+typedef struct { float o[3], d[3]; } FileRay;
+
+static void die(const char *what, const char *path) {
+    fprintf(stderr, "error: %s: %s\n", path, what);
+    exit(2);
+}
+
+static void push_vertex(Mesh *m, float x, float y, float z) {
+    if (m->nv == m->cv) { m->cv = m->cv ? 2 * m->cv : 1024; m->v = realloc(m->v, m->cv * 3 * sizeof(float)); }
+    m->v[3 * m->nv] = x; m->v[3 * m->nv + 1] = y; m->v[3 * m->nv + 2] = z; m->nv++;
+}
+
+static void push_face(Mesh *m, unsigned a, unsigned b, unsigned c) {
+    if (m->nf == m->cf) { m->cf = m->cf ? 2 * m->cf : 1024; m->f = realloc(m->f, m->cf * 3 * sizeof(unsigned)); }
+    m->f[3 * m->nf] = a; m->f[3 * m->nf + 1] = b; m->f[3 * m->nf + 2] = c; m->nf++;
+}
+
+static Mesh load_obj(const char *path) {
+    Mesh m = {0};
+    FILE *file = fopen(path, "r");
+    if (!file) die("cannot open", path);
+    char line[4096];
+    while (fgets(line, sizeof line, file)) {
+        char *p = line;
+        while (*p == ' ' || *p == '\t') p++;
+        if (p[0] == 'v' && (p[1] == ' ' || p[1] == '\t')) {
+            char *end = p + 1;
+            double x = strtod(end, &end), y = strtod(end, &end), z = strtod(end, &end);
+            push_vertex(&m, (float)x, (float)y, (float)z);
+        } else if (p[0] == 'f' && (p[1] == ' ' || p[1] == '\t')) {
+            long idx[64]; int n = 0; char *q = p + 1;
+            while (n < 64) {
+                while (*q == ' ' || *q == '\t') q++;
+                if (*q == '\0' || *q == '\n' || *q == '\r') break;
+                long i = strtol(q, &q, 10);
+                idx[n++] = i < 0 ? (long)m.nv + i : i - 1;
+                while (*q && *q != ' ' && *q != '\t' && *q != '\n') q++;
+            }
+            for (int k = 1; k + 1 < n; k++) push_face(&m, (unsigned)idx[0], (unsigned)idx[k], (unsigned)idx[k + 1]);
+        }
+    }
+    fclose(file);
+    return m;
+}
+
+static FileRay *load_rays(const char *path, size_t *count) {
+    FILE *file = fopen(path, "rb");
+    if (!file) die("cannot open", path);
+    fseek(file, 0, SEEK_END); long bytes = ftell(file); fseek(file, 0, SEEK_SET);
+    if (bytes <= 0 || bytes % 24) die("not a whole number of 24-byte rays", path);
+    FileRay *rays = malloc((size_t)bytes);
+    if (fread(rays, 1, (size_t)bytes, file) != (size_t)bytes) die("short read", path);
+    fclose(file);
+    *count = (size_t)bytes / 24;
+    return rays;
+}
+
+typedef struct { RTCScene scene; const FileRay *rays; size_t first, count; int occluded; long hits; double sum_t; } Work;
+
+static void *trace(void *arg) {
+    Work *w = arg;
+    struct RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    w->hits = 0; w->sum_t = 0.0;
+    for (size_t i = w->first; i < w->first + w->count; i++) {
+        const FileRay *r = &w->rays[i];
+        if (w->occluded) {
+            struct RTCRay ray = {r->o[0], r->o[1], r->o[2], 0.0f, r->d[0], r->d[1], r->d[2], 0.0f, INFINITY, -1u, 0, 0};
+            rtcOccluded1(w->scene, &context, &ray);
+            w->hits += ray.tfar < 0.0f; /* Embree marks an occluded ray with tfar = -inf */
+        } else {
+            struct RTCRayHit rh;
+            memset(&rh, 0, sizeof rh);
+            rh.ray.org_x = r->o[0]; rh.ray.org_y = r->o[1]; rh.ray.org_z = r->o[2];
+            rh.ray.dir_x = r->d[0]; rh.ray.dir_y = r->d[1]; rh.ray.dir_z = r->d[2];
+            rh.ray.tnear = 0.0f; rh.ray.tfar = INFINITY; rh.ray.mask = -1u;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(w->scene, &context, &rh);
+            if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) { w->hits++; w->sum_t += rh.ray.tfar; }
+        }
+    }
+    return NULL;
+}
+
+static double now(void) {
+    struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+/* One pass over every ray on `threads` threads; per-thread sums are added in order. */
+static double pass(RTCScene scene, const FileRay *rays, size_t n, int occluded, int threads, long *hits, double *sum_t) {
+    pthread_t tid[256]; Work work[256];
+    double start = now();
+    for (int t = 0; t < threads; t++) {
+        size_t first = n * t / threads, last = n * (t + 1) / threads;
+        work[t] = (Work){scene, rays, first, last - first, occluded, 0, 0.0};
+        pthread_create(&tid[t], NULL, trace, &work[t]);
+    }
+    *hits = 0; *sum_t = 0.0;
+    for (int t = 0; t < threads; t++) { pthread_join(tid[t], NULL); *hits += work[t].hits; *sum_t += work[t].sum_t; }
+    return now() - start;
+}
+
+static int by_value(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(int argc, char **argv) {
+    if (argc < 3) { fprintf(stderr, "usage: %s MESH.obj RAYS.bin [--occluded] [--threads N]\n", argv[0]); return 2; }
+    int occluded = 0, threads = 2;
+    for (int i = 3; i < argc; i++) {
+        if (!strcmp(argv[i], "--occluded")) occluded = 1;
+        else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
+    }
+    if (threads < 1 || threads > 256) die("--threads must be 1 to 256", argv[0]);
+    Mesh mesh = load_obj(argv[1]);
+    size_t n; FileRay *rays = load_rays(argv[2], &n);
+    /* Embree's own TBB pool builds; tracing uses our threads. */
+    char config[64]; snprintf(config, sizeof config, "threads=%d", threads);
+    RTCDevice device = rtcNewDevice(config);
+    double start = now();
+    RTCScene scene = rtcNewScene(device);
+    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float *v = rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.nv);
+    memcpy(v, mesh.v, mesh.nv * 3 * sizeof(float));
+    unsigned *f = rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.nf);
+    memcpy(f, mesh.f, mesh.nf * 3 * sizeof(unsigned));
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(scene, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene);
+    double build = now() - start;
+    long hits; double sum_t, seconds[5];
+    pass(scene, rays, n, occluded, threads, &hits, &sum_t); /* warm-up */
+    for (int i = 0; i < 5; i++) seconds[i] = pass(scene, rays, n, occluded, threads, &hits, &sum_t);
+    double sorted[5]; memcpy(sorted, seconds, sizeof sorted); qsort(sorted, 5, sizeof(double), by_value);
+    printf("{\"tracer\":\"embree-%d.%d.%d\",\"mesh\":\"%s\",\"rays_file\":\"%s\",\"query\":\"%s\",\"triangles\":%zu,"
+           "\"rays\":%zu,\"threads\":%d,\"build_seconds\":%.6f,\"pass_seconds\":[%.6f,%.6f,%.6f,%.6f,%.6f],"
+           "\"median_seconds\":%.6f,\"mrays_per_second\":%.3f,\"hits\":%ld,\"sum_t\":%.6f}\n",
+           RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, argv[1], argv[2], occluded ? "occluded" : "closest",
+           mesh.nf, n, threads, build, seconds[0], seconds[1], seconds[2], seconds[3], seconds[4], sorted[2],
+           n / sorted[2] / 1e6, hits, occluded ? 0.0 : sum_t);
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+    return 0;
+}

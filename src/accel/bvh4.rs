@@ -1,0 +1,352 @@
+//! The 4-wide BVH: each node holds its four children's boxes as structure-of-arrays
+//! `Vec4`s, so one slab test (SSE2 through glam) tests all four.
+//!
+//! A child reference is a node index, or (top bit set) a leaf: a run of up to 16 leaf
+//! items (blocks of four triangles, or single shapes) that the caller tests. Closest-hit
+//! traversal visits hit children nearest first and skips stacked ones that the
+//! shortened interval no longer reaches; any-hit traversal stops at the first hit.
+
+use super::build::{Costs, Tree, build};
+use crate::geometry::{Aabb, Ray};
+use glam::{Vec3A, Vec4};
+
+/// Top bit of a child reference: a leaf.
+const LEAF: u32 = 1 << 31;
+/// Low bits of a leaf reference: item count − 1.
+const COUNT_BITS: u32 = 4;
+/// Most items one leaf can refer to.
+const MAX_LEAF_ITEMS: u32 = 1 << COUNT_BITS;
+/// Most leaf items a tree can address.
+const MAX_ITEMS: u32 = (LEAF >> COUNT_BITS) - MAX_LEAF_ITEMS;
+/// Traversal stack entries. Collapsing opens two binary levels per 4-wide node, so
+/// the depth is at most half the binary tree's (≤ 64) plus one, and each level
+/// pushes at most three entries; [`Bvh4::build`] checks the bound.
+const STACK: usize = 128;
+/// The stack of shallow trees (depth ≤ 10: a million leaves). Traversal picks the
+/// stack by depth because zeroing 1 KiB per ray costs more than a small tree's whole
+/// traversal, and a stack cannot be left uninitialised without `unsafe`.
+const SHALLOW_STACK: usize = 32;
+/// Far-side widening of the slab test (Ize 2013): rounding can never reject a box the
+/// ray really crosses, which would break the triangles' watertightness.
+const FAR_SCALE: f32 = 1.000_000_4;
+
+/// Four child boxes (`bounds[0]` lower x, y, z; `bounds[1]` upper) and their
+/// references. Empty slots have inverted boxes, which no ray enters.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Node4 {
+    bounds: [[Vec4; 3]; 2],
+    child: [u32; 4],
+}
+
+impl Node4 {
+    const EMPTY: Node4 =
+        Node4 { bounds: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]], child: [0; 4] };
+
+    fn set(&mut self, slot: usize, bounds: &Aabb, child: u32) {
+        for axis in 0..3 {
+            self.bounds[0][axis][slot] = bounds.min[axis];
+            self.bounds[1][axis][slot] = bounds.max[axis];
+        }
+        self.child[slot] = child;
+    }
+
+    /// True if `slot` holds a child.
+    fn used(&self, slot: usize) -> bool {
+        self.bounds[0][0][slot] <= self.bounds[1][0][slot]
+    }
+}
+
+/// The per-ray constants of the 4-wide slab test.
+#[derive(Debug, Clone, Copy)]
+pub struct BoxRay {
+    origin: [Vec4; 3],
+    inv_dir: [Vec4; 3],
+    /// Per axis, the side of the boxes the ray enters through: 0 (lower) for positive
+    /// directions, 1 for negative ones. Masked to one bit where used, so indexing the
+    /// two sides needs no bounds check.
+    near: [usize; 3],
+    t_min: Vec4,
+}
+
+impl BoxRay {
+    /// Precomputes the reciprocal direction. Zero components become ±10⁻²⁰ so that the
+    /// slab test never multiplies 0 by ∞ (a NaN would silently skip a box).
+    #[inline]
+    pub fn new(ray: &Ray, t_min: f32) -> Self {
+        let tiny = Vec3A::splat(1e-20);
+        let inv = Vec3A::select(ray.dir.abs().cmplt(tiny), tiny.copysign(ray.dir), ray.dir).recip();
+        let negative = inv.cmplt(Vec3A::ZERO).bitmask() as usize;
+        BoxRay {
+            origin: [Vec4::splat(ray.origin.x), Vec4::splat(ray.origin.y), Vec4::splat(ray.origin.z)],
+            inv_dir: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
+            near: [negative & 1, (negative >> 1) & 1, (negative >> 2) & 1],
+            t_min: Vec4::splat(t_min),
+        }
+    }
+
+    /// Entry distances into the four child boxes and the mask of those that overlap
+    /// `(t_min, t_max)`.
+    #[inline(always)]
+    fn enter(&self, node: &Node4, t_max: f32) -> ([f32; 4], u32) {
+        let b = &node.bounds;
+        let slab = |axis: usize| {
+            let (near, far) = (&b[self.near[axis] & 1][axis], &b[(self.near[axis] ^ 1) & 1][axis]);
+            ((*near - self.origin[axis]) * self.inv_dir[axis], (*far - self.origin[axis]) * self.inv_dir[axis])
+        };
+        let (x0, x1) = slab(0);
+        let (y0, y1) = slab(1);
+        let (z0, z1) = slab(2);
+        let near = x0.max(y0).max(z0).max(self.t_min);
+        let far = x1.min(y1).min(z1).min(Vec4::splat(t_max)) * FAR_SCALE;
+        (near.to_array(), near.cmple(far).bitmask())
+    }
+}
+
+/// Figures about a built tree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BvhStats {
+    /// 4-wide nodes.
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Longest root-to-leaf path in nodes.
+    pub depth: usize,
+    /// Bytes of node storage.
+    pub bytes: usize,
+}
+
+/// A 4-wide bounding volume hierarchy over leaf items that the caller stores.
+#[derive(Debug, Clone)]
+pub struct Bvh4 {
+    nodes: Vec<Node4>,
+    /// Most entries a traversal can stack: three per level.
+    stack_need: usize,
+}
+
+/// Why a tree could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TooLarge;
+
+impl Bvh4 {
+    /// Builds a tree over `bounds` priced by `costs`. `pack(order)` receives each leaf's
+    /// primitives (indices into `bounds`), stores them as leaf items and returns the
+    /// first item and the item count (1 to 16).
+    pub(super) fn build(
+        bounds: &[Aabb],
+        costs: &Costs,
+        mut pack: impl FnMut(&[u32]) -> (u32, u32),
+    ) -> Result<Bvh4, TooLarge> {
+        // A leaf of `max_leaf` primitives must fit in one leaf reference.
+        assert!(costs.max_leaf.div_ceil(costs.width) <= MAX_LEAF_ITEMS as usize, "leaf too large for its reference");
+        let (tree, order) = build(bounds, costs);
+        let mut nodes = vec![Node4::EMPTY];
+        let mut items = 0u64;
+        let mut pack = |first: u32, count: u32| {
+            let (item, n) = pack(&order[first as usize..(first + count) as usize]);
+            items += n as u64;
+            debug_assert!((1..=MAX_LEAF_ITEMS).contains(&n));
+            LEAF | (item << COUNT_BITS) | (n - 1)
+        };
+        match &tree {
+            None => {}
+            Some(leaf @ Tree::Leaf { first, count, .. }) => nodes[0].set(0, leaf.bounds(), pack(*first, *count)),
+            Some(inner) => collapse(inner, 0, &mut nodes, &mut pack),
+        }
+        let mut bvh = Bvh4 { nodes, stack_need: 0 };
+        bvh.stack_need = 3 * bvh.stats().depth + 1;
+        if items > MAX_ITEMS as u64 || bvh.stack_need > STACK {
+            return Err(TooLarge);
+        }
+        Ok(bvh)
+    }
+
+    /// Node, leaf and depth counts.
+    pub fn stats(&self) -> BvhStats {
+        let mut stats =
+            BvhStats { nodes: self.nodes.len(), leaves: 0, depth: 0, bytes: std::mem::size_of_val(&self.nodes[..]) };
+        let mut stack = vec![(0usize, 1usize)];
+        while let Some((i, depth)) = stack.pop() {
+            stats.depth = stats.depth.max(depth);
+            let node = &self.nodes[i];
+            for slot in (0..4).filter(|&s| node.used(s)) {
+                match node.child[slot] {
+                    r if r & LEAF != 0 => stats.leaves += 1,
+                    r => stack.push((r as usize, depth + 1)),
+                }
+            }
+        }
+        stats
+    }
+
+    /// Finds the nearest hit: `leaf(first, count, t_max)` tests a leaf's items and
+    /// returns the distance of a hit it accepted (which becomes the new `t_max`).
+    /// Returns the last accepted distance.
+    #[inline]
+    pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> Option<f32>) -> Option<f32> {
+        if self.stack_need <= SHALLOW_STACK {
+            self.closest_with::<SHALLOW_STACK>(ray, t_max, leaf)
+        } else {
+            self.closest_with::<STACK>(ray, t_max, leaf)
+        }
+    }
+
+    #[inline(always)]
+    fn closest_with<const N: usize>(
+        &self,
+        ray: &BoxRay,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> Option<f32> {
+        let mut found = None;
+        let mut stack = [(0u32, 0.0f32); N];
+        let mut top = 0usize;
+        let mut current = 0u32;
+        loop {
+            if current & LEAF == 0 {
+                let node = &self.nodes[current as usize];
+                let (dist, mut mask) = ray.enter(node, t_max);
+                if mask != 0 {
+                    let a = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        current = node.child[a];
+                        continue;
+                    }
+                    let b = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let (ea, eb) = ((node.child[a], dist[a]), (node.child[b], dist[b]));
+                    if mask == 0 {
+                        let (near, far) = if ea.1 <= eb.1 { (ea, eb) } else { (eb, ea) };
+                        stack[top] = far;
+                        top += 1;
+                        current = near.0;
+                        continue;
+                    }
+                    current = push_sorted(&mut stack, &mut top, [ea, eb], mask, node, &dist);
+                    continue;
+                }
+            } else if let Some(t) = leaf((current & !LEAF) >> COUNT_BITS, (current & (MAX_LEAF_ITEMS - 1)) + 1, t_max)
+            {
+                t_max = t;
+                found = Some(t);
+            }
+            // Pop until an entry still starts within the (possibly shortened) interval.
+            loop {
+                if top == 0 {
+                    return found;
+                }
+                top -= 1;
+                let (child, near) = stack[top];
+                if near <= t_max * FAR_SCALE {
+                    current = child;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// True as soon as `leaf(first, count)` reports a hit in a leaf the ray reaches.
+    #[inline]
+    pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: impl FnMut(u32, u32) -> bool) -> bool {
+        if self.stack_need <= SHALLOW_STACK {
+            self.any_with::<SHALLOW_STACK>(ray, t_max, leaf)
+        } else {
+            self.any_with::<STACK>(ray, t_max, leaf)
+        }
+    }
+
+    #[inline(always)]
+    fn any_with<const N: usize>(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32, u32) -> bool) -> bool {
+        let mut stack = [0u32; N];
+        let mut top = 0usize;
+        let mut current = 0u32;
+        loop {
+            if current & LEAF == 0 {
+                let node = &self.nodes[current as usize];
+                let (_, mut mask) = ray.enter(node, t_max);
+                if mask != 0 {
+                    current = node.child[mask.trailing_zeros() as usize];
+                    mask &= mask - 1;
+                    while mask != 0 {
+                        stack[top] = node.child[mask.trailing_zeros() as usize];
+                        top += 1;
+                        mask &= mask - 1;
+                    }
+                    continue;
+                }
+            } else if leaf((current & !LEAF) >> COUNT_BITS, (current & (MAX_LEAF_ITEMS - 1)) + 1) {
+                return true;
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            current = stack[top];
+        }
+    }
+}
+
+/// Three or four children hit: pushes all but the nearest, farthest first, and returns
+/// the nearest.
+#[inline(always)]
+fn push_sorted<const N: usize>(
+    stack: &mut [(u32, f32); N],
+    top: &mut usize,
+    first: [(u32, f32); 2],
+    mut mask: u32,
+    node: &Node4,
+    dist: &[f32; 4],
+) -> u32 {
+    let mut entries = [first[0], first[1], (0, 0.0), (0, 0.0)];
+    let mut n = 2;
+    while mask != 0 {
+        let slot = mask.trailing_zeros() as usize;
+        entries[n] = (node.child[slot], dist[slot]);
+        n += 1;
+        mask &= mask - 1;
+    }
+    // Insertion sort, farthest first.
+    for i in 1..n {
+        let mut j = i;
+        while j > 0 && entries[j - 1].1 < entries[j].1 {
+            entries.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    for entry in &entries[..n - 1] {
+        stack[*top] = *entry;
+        *top += 1;
+    }
+    entries[n - 1].0
+}
+
+/// Writes the 4-wide node for the binary `inner` node at `index`, then its subtrees:
+/// the largest inner child is opened until four children (or only leaves) remain.
+fn collapse(tree: &Tree, index: usize, nodes: &mut Vec<Node4>, pack: &mut impl FnMut(u32, u32) -> u32) {
+    let Tree::Inner { children, .. } = tree else { return };
+    let mut kids: Vec<&Tree> = children.iter().collect();
+    while kids.len() < 4 {
+        let widest = kids
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| matches!(k, Tree::Inner { .. }))
+            .max_by(|a, b| a.1.bounds().half_area().total_cmp(&b.1.bounds().half_area()))
+            .map(|(i, _)| i);
+        let Some(i) = widest else { break };
+        let Tree::Inner { children, .. } = kids.swap_remove(i) else { break };
+        kids.extend(children.iter());
+    }
+    for (slot, kid) in kids.into_iter().enumerate() {
+        let child = match kid {
+            Tree::Leaf { first, count, .. } => pack(*first, *count),
+            Tree::Inner { .. } => {
+                nodes.push(Node4::EMPTY);
+                let child = nodes.len() - 1;
+                collapse(kid, child, nodes, pack);
+                child as u32
+            }
+        };
+        nodes[index].set(slot, kid.bounds(), child);
+    }
+}

@@ -1,0 +1,140 @@
+//! Spheres, plain or under an instance transform, in BVH order when there are enough
+//! of them to pay for a tree (a scene of five spheres is scanned one by one).
+//!
+//! As for triangles, the closest hit is the smallest distance and then the smallest
+//! slot, whatever order the traversal meets the leaves in.
+
+use super::build::Costs;
+use super::bvh4::{BoxRay, Bvh4, TooLarge};
+use crate::geometry::{Aabb, InstancedSphere, Ray, Sphere};
+
+/// Up to this many shapes are tested one by one.
+const LINEAR_MAX: usize = 6;
+
+/// SAH prices for shape leaves: a sphere test costs about one 4-wide node test.
+const COSTS: Costs = Costs { width: 1, traversal: 1.0, max_leaf: 4 };
+
+/// A bounded primitive other than a triangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A sphere in world space.
+    Sphere(Sphere),
+    /// A sphere seen through a transform that is not a similarity.
+    Instanced(InstancedSphere),
+}
+
+impl Shape {
+    /// World bounds.
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Instanced(s) => s.bounds(),
+        }
+    }
+
+    /// The nearest hit in `(t_min, t_max)`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_min, t_max),
+            Shape::Instanced(s) => s.intersect(ray, t_min, t_max),
+        }
+    }
+}
+
+/// Shapes ready to trace.
+#[derive(Debug, Clone, Default)]
+pub struct Shapes {
+    shapes: Vec<Shape>,
+    /// Slot → index in the input.
+    sources: Vec<u32>,
+    bvh: Option<Bvh4>,
+}
+
+impl Shapes {
+    /// Stores `shapes` (in BVH order when there are more than a few).
+    pub fn new(shapes: &[Shape]) -> Result<Shapes, TooLarge> {
+        if shapes.len() <= LINEAR_MAX {
+            return Ok(Shapes { shapes: shapes.to_vec(), sources: (0..shapes.len() as u32).collect(), bvh: None });
+        }
+        let bounds: Vec<Aabb> = shapes.iter().map(Shape::bounds).collect();
+        let mut sources: Vec<u32> = Vec::with_capacity(shapes.len());
+        let bvh = Bvh4::build(&bounds, &COSTS, |ids| {
+            let first = sources.len() as u32;
+            sources.extend_from_slice(ids);
+            (first, ids.len() as u32)
+        })?;
+        let ordered = sources.iter().map(|&i| shapes[i as usize]).collect();
+        Ok(Shapes { shapes: ordered, sources, bvh: Some(bvh) })
+    }
+
+    /// True if there is no shape.
+    pub fn is_empty(&self) -> bool {
+        self.shapes.is_empty()
+    }
+
+    /// Number of shapes.
+    pub fn len(&self) -> usize {
+        self.shapes.len()
+    }
+
+    /// True if a BVH is used.
+    pub fn has_bvh(&self) -> bool {
+        self.bvh.is_some()
+    }
+
+    /// The shape in `slot`.
+    pub fn shape(&self, slot: u32) -> &Shape {
+        &self.shapes[slot as usize]
+    }
+
+    /// The input index of the shape in `slot`.
+    pub fn source(&self, slot: u32) -> u32 {
+        self.sources[slot as usize]
+    }
+
+    /// The box around every shape.
+    pub fn bounds(&self) -> Aabb {
+        self.shapes.iter().fold(Aabb::EMPTY, |acc, s| acc.union(s.bounds()))
+    }
+
+    /// The nearest hit in `(t_min, t_max)` as `(t, slot)`.
+    #[inline]
+    pub fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, u32)> {
+        let mut best: Option<(f32, u32)> = None;
+        let mut leaf = |first: u32, count: u32, t_max: f32| {
+            let mut accepted = None;
+            for slot in first..first + count {
+                // Ties need a best hit to compete with; nudge the bound up by one ulp.
+                let limit = if best.is_some() { t_max.next_up() } else { t_max };
+                let Some(t) = self.shapes[slot as usize].intersect(ray, t_min, limit) else { continue };
+                if best.is_none_or(|(bt, bs)| t < bt || (t == bt && slot < bs)) {
+                    best = Some((t, slot));
+                    accepted = Some(t);
+                }
+            }
+            accepted
+        };
+        match &self.bvh {
+            Some(bvh) => {
+                bvh.closest(&BoxRay::new(ray, t_min), t_max, leaf);
+            }
+            None => {
+                leaf(0, self.shapes.len() as u32, t_max);
+            }
+        }
+        best
+    }
+
+    /// True if any shape lies on the ray in `(t_min, t_max)`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        let leaf = |first: u32, count: u32| {
+            self.shapes[first as usize..(first + count) as usize].iter().any(|s| s.intersect(ray, t_min, t_max).is_some())
+        };
+        match &self.bvh {
+            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, leaf),
+            None => leaf(0, self.shapes.len() as u32),
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! Timed tracing of a ray file against a mesh: build once (timed apart), one warm-up
+//! pass, then the median of the timed passes.
+//!
+//! Rays go to rayon in fixed chunks whose counts and distance sums are added in chunk
+//! order, so the checksum is the same for any thread count.
+
+use super::rayfile;
+use crate::accel::{BvhStats, Triangles};
+use crate::error::{Error, Result};
+use crate::geometry::{Ray, Triangle};
+use rayon::prelude::*;
+use std::path::Path;
+use std::time::Instant;
+
+/// Rays per work item: large enough to amortise scheduling, small enough to balance.
+const CHUNK: usize = 4096;
+/// Timed passes (the median is reported).
+pub const PASSES: usize = 5;
+
+/// What a benchmark run measured.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Triangles in the mesh (zero-area ones dropped).
+    pub triangles: usize,
+    /// Rays traced per pass.
+    pub rays: usize,
+    /// Any-hit (`true`) or closest-hit queries.
+    pub occluded: bool,
+    /// Worker threads.
+    pub threads: usize,
+    /// Seconds to build the BVH.
+    pub build_seconds: f64,
+    /// The tree, if one was built.
+    pub bvh: Option<BvhStats>,
+    /// Seconds of each timed pass.
+    pub pass_seconds: Vec<f64>,
+    /// Rays that hit (closest) or are blocked (any-hit).
+    pub hits: u64,
+    /// Σ t over the closest hits (0 for any-hit).
+    pub sum_t: f64,
+}
+
+impl Report {
+    /// Median seconds per pass.
+    pub fn median_seconds(&self) -> f64 {
+        let mut sorted = self.pass_seconds.clone();
+        sorted.sort_by(f64::total_cmp);
+        sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN)
+    }
+
+    /// Million rays per second of the median pass.
+    pub fn mrays_per_second(&self) -> f64 {
+        self.rays as f64 / self.median_seconds() / 1e6
+    }
+}
+
+/// The mesh's triangles in f32 (the same rounding the renderer uses), dropping the
+/// zero-area ones that no watertight test can hit.
+pub fn load_triangles(path: &Path) -> Result<Vec<Triangle>> {
+    let mesh = crate::scene::obj::load(path, &crate::scene::DEFAULT_LIMITS)?;
+    let triangles: Vec<Triangle> = mesh
+        .triangles
+        .iter()
+        .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
+        .filter(|t| t.normal().length_squared() > 0.0)
+        .collect();
+    if triangles.is_empty() {
+        return Err(Error::io(path, std::io::Error::other("the mesh has no triangle with an area")));
+    }
+    Ok(triangles)
+}
+
+/// Traces `rays_path` against `mesh_path` with `threads` workers.
+pub fn run(mesh_path: &Path, rays_path: &Path, occluded: bool, threads: usize) -> Result<Report> {
+    let triangles = load_triangles(mesh_path)?;
+    let rays = rayfile::read(rays_path)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Settings(format!("cannot start {threads} threads: {e}")))?;
+    pool.install(|| {
+        let start = Instant::now();
+        let set = Triangles::new(&triangles).map_err(|_| {
+            Error::io(mesh_path, std::io::Error::other("too many triangles for one BVH"))
+        })?;
+        let build_seconds = start.elapsed().as_secs_f64();
+        let (hits, sum_t) = trace_all(&set, &rays, occluded);
+        let mut pass_seconds = Vec::with_capacity(PASSES);
+        for _ in 0..PASSES {
+            let start = Instant::now();
+            std::hint::black_box(trace_all(&set, &rays, occluded));
+            pass_seconds.push(start.elapsed().as_secs_f64());
+        }
+        Ok(Report {
+            triangles: triangles.len(),
+            rays: rays.len(),
+            occluded,
+            threads,
+            build_seconds,
+            bvh: set.stats(),
+            pass_seconds,
+            hits,
+            sum_t,
+        })
+    })
+}
+
+/// One pass: the number of hits and Σ t (f64, summed per chunk then in chunk order).
+pub fn trace_all(set: &Triangles, rays: &[Ray], occluded: bool) -> (u64, f64) {
+    let per_chunk: Vec<(u64, f64)> = rays
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let (mut hits, mut sum) = (0u64, 0.0f64);
+            for ray in chunk {
+                if occluded {
+                    hits += set.occluded(ray, 0.0, f32::INFINITY) as u64;
+                } else if let Some(h) = set.closest(ray, 0.0, f32::INFINITY) {
+                    hits += 1;
+                    sum += h.hit.t as f64;
+                }
+            }
+            (hits, sum)
+        })
+        .collect();
+    per_chunk.iter().fold((0, 0.0), |(h, s), (ch, cs)| (h + ch, s + cs))
+}
+
+/// The report as one JSON object (no dependency needed for this little).
+pub fn to_json(report: &Report, mesh: &Path, rays: &Path) -> String {
+    let bvh = report.bvh.map_or("null".to_string(), |s| {
+        format!(r#"{{"nodes":{},"leaves":{},"depth":{},"bytes":{}}}"#, s.nodes, s.leaves, s.depth, s.bytes)
+    });
+    let passes: Vec<String> = report.pass_seconds.iter().map(|s| format!("{s:.6}")).collect();
+    format!(
+        r#"{{"mesh":{:?},"rays_file":{:?},"query":"{}","triangles":{},"rays":{},"threads":{},"build_seconds":{:.6},"bvh":{},"pass_seconds":[{}],"median_seconds":{:.6},"mrays_per_second":{:.3},"hits":{},"sum_t":{:.6}}}"#,
+        mesh.display().to_string(),
+        rays.display().to_string(),
+        if report.occluded { "occluded" } else { "closest" },
+        report.triangles,
+        report.rays,
+        report.threads,
+        report.build_seconds,
+        bvh,
+        passes.join(","),
+        report.median_seconds(),
+        report.mrays_per_second(),
+        report.hits,
+        report.sum_t
+    )
+}

@@ -1,0 +1,88 @@
+//! The BVH against brute force: random rays through the course's bunnies must find the
+//! same nearest distance (bit for bit) and the same occlusion as testing every triangle
+//! with the scalar watertight test; and against a linear scan over the same slots, the
+//! same triangle too.
+
+use crate::harness::*;
+use raytracer::accel::Triangles;
+use raytracer::bench::{make, trace};
+use raytracer::geometry::{Ray, RayPre, Triangle};
+
+/// Nearest distance over every triangle, scalar, strict `<` (the first of equals wins).
+fn brute_force(triangles: &[Triangle], ray: &Ray) -> Option<(f32, usize)> {
+    let pre = RayPre::new(ray);
+    let mut best: Option<(f32, usize)> = None;
+    for (i, tri) in triangles.iter().enumerate() {
+        let t_max = best.map_or(f32::INFINITY, |b| b.0);
+        if let Some(hit) = tri.intersect(ray, &pre, 0.0, t_max) {
+            best = Some((hit.t, i));
+        }
+    }
+    best
+}
+
+fn check_mesh(name: &str, rays: usize) {
+    let triangles = trace::load_triangles(&repo(&format!("scenes/course/{name}"))).unwrap();
+    let sphere = make::bounding_sphere(&triangles);
+    let set = Triangles::new(&triangles).unwrap();
+    assert!(set.has_bvh());
+    let mut all = make::random(sphere, rays, 11);
+    // Primary-style rays from outside too: a coarse grid of the benchmark camera.
+    all.extend(make::primary(sphere).into_iter().step_by(997).take(rays));
+    let (mut hits, mut blocked) = (0, 0);
+    for (i, ray) in all.iter().enumerate() {
+        let expected = brute_force(&triangles, ray);
+        let found = set.closest(ray, 0.0, f32::INFINITY);
+        assert_eq!(
+            expected.map(|e| e.0.to_bits()),
+            found.map(|f| f.hit.t.to_bits()),
+            "{name}: ray {i} {ray:?}: brute force {expected:?}, BVH {found:?}"
+        );
+        if let (Some((t, index)), Some(f)) = (expected, found) {
+            // The same triangle, or one at exactly the same distance (a shared edge).
+            let source = set.source(f.slot) as usize;
+            assert!(source == index || t == f.hit.t, "{name}: ray {i}: triangle {source} instead of {index}");
+            hits += 1;
+        }
+        let occluded = set.occluded(ray, 0.0, f32::INFINITY);
+        assert_eq!(occluded, expected.is_some(), "{name}: ray {i}: occlusion disagrees");
+        blocked += occluded as usize;
+        // A shorter interval: occluded exactly when the nearest hit is inside it.
+        let t_max = expected.map_or(1.0, |e| e.0 * 0.999);
+        let expect_short = brute_force(&triangles, ray).is_some_and(|e| e.0 < t_max);
+        assert_eq!(set.occluded(ray, 0.0, t_max), expect_short, "{name}: ray {i}: short occlusion");
+    }
+    assert!(hits > rays / 10 && blocked == hits, "{name}: only {hits} hits of {}", all.len());
+}
+
+#[test]
+fn bvh_matches_brute_force_on_bunny_200() {
+    check_mesh("bunny_200.obj", 4000);
+}
+
+#[test]
+fn bvh_matches_brute_force_on_bunny_5k() {
+    check_mesh("bunny_5k.obj", 1500);
+}
+
+#[test]
+fn bvh_matches_a_linear_scan_of_its_own_slots() {
+    // The tie rule (nearest, then lowest slot) makes the slot itself traversal-independent.
+    let triangles = trace::load_triangles(&repo("scenes/course/bunny_1k.obj")).unwrap();
+    let sphere = make::bounding_sphere(&triangles);
+    let set = Triangles::new(&triangles).unwrap();
+    let slots: Vec<(u32, Triangle)> =
+        (0..set.slots() as u32).filter(|&s| set.source(s) != u32::MAX).map(|s| (s, set.triangle(s))).collect();
+    for ray in make::random(sphere, 3000, 5) {
+        let pre = RayPre::new(&ray);
+        let mut best: Option<(f32, u32)> = None;
+        for (slot, tri) in &slots {
+            let t_max = best.map_or(f32::INFINITY, |b| b.0);
+            if let Some(hit) = tri.intersect(&ray, &pre, 0.0, t_max) {
+                best = Some((hit.t, *slot));
+            }
+        }
+        let found = set.closest(&ray, 0.0, f32::INFINITY).map(|f| (f.hit.t, f.slot));
+        assert_eq!(best, found, "{ray:?}");
+    }
+}
