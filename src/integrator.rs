@@ -73,12 +73,16 @@ fn luminance(c: Vec3A) -> f32 {
 
 /// The refracted direction for unit incident `d` at unit normal `n` facing against `d`,
 /// with `eta = η_incident / η_transmitted`; `None` on total internal reflection.
-/// The seed's formula: `T = [η(N·I) − √(1 − η²(1 − (N·I)²))]·N − η·I`, I = −d.
+/// The seed's formula: `T = [η(N·I) − √(1 − η²·sin²θ)]·N − η·I`, I = −d, with
+/// `sin²θ = |N × I|²` rather than `1 − (N·I)²`: near grazing the subtraction keeps
+/// only a few digits, and η² (10⁶ for an IOR of 10³) turns them into random total
+/// internal reflection, i.e. black speckles.
 #[inline]
 pub fn refract(d: Vec3A, n: Vec3A, eta: f32) -> Option<Vec3A> {
     let i = -d;
     let cos_i = n.dot(i);
-    let radicand = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    let sin2_i = n.cross(i).length_squared().min(1.0);
+    let radicand = 1.0 - eta * eta * sin2_i;
     if radicand < 0.0 {
         return None;
     }
@@ -231,6 +235,19 @@ mod tests {
         // Just under the critical angle (41.8°) it still refracts.
         let d = Vec3A::new(41f32.to_radians().sin(), -41f32.to_radians().cos(), 0.0);
         assert!(refract(d, Vec3A::Y, 1.5).is_some());
+    }
+
+    #[test]
+    fn extreme_ior_slab_does_not_reflect_totally_at_random() {
+        // Into a medium of IOR 1000 and out through a parallel face: the ray must leave
+        // along its original direction. With sin²θ = 1 − cos²θ the exit radicand lost
+        // its digits past ~70° and flipped to total internal reflection.
+        for degrees in [10.0f32, 45.0, 70.0, 80.0, 85.0, 89.0] {
+            let d = Vec3A::new(degrees.to_radians().sin(), -degrees.to_radians().cos(), 0.0);
+            let inside = refract(d, Vec3A::Y, 1e-3).unwrap();
+            let out = refract(inside, Vec3A::Y, 1e3).unwrap_or_else(|| panic!("{degrees}°: total internal reflection"));
+            assert!((out - d).length() < 2e-3, "{degrees}°: {out} vs {d}");
+        }
     }
 
     #[test]
