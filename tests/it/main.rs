@@ -5,6 +5,7 @@ mod harness;
 mod atomic;
 mod bad_input;
 mod fuzz_props;
+mod bvh;
 mod course_cli;
 mod course_reference;
 mod interop;
