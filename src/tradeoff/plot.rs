@@ -126,10 +126,20 @@ fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Res
         .draw_series(LineSeries::new(front.iter().map(|m| (m.seconds.max(1e-4), error(m))), red.stroke_width(2)))?
         .label("Pareto front (filled: course weight norm, hollow: max)")
         .legend(move |(x, y)| PathElement::new(vec![(x - 10, y), (x + 10, y)], red.stroke_width(2)));
+    // Label a front point only when it is clear of the last labelled one.
+    let mut last: Option<(f64, f64)> = None;
     chart.draw_series(front.iter().map(|m| {
-        EmptyElement::at((m.seconds.max(1e-4), error(m)))
+        let (t, e) = (m.seconds.max(1e-4), error(m));
+        let clear = last.is_none_or(|(lt, le)| t / lt > 1.8 || le / e > 1.6);
+        let text = if clear {
+            last = Some((t, e));
+            label(m)
+        } else {
+            String::new()
+        };
+        EmptyElement::at((t, e))
             + Circle::new((0, 0), 8, red.stroke_width(2))
-            + Text::new(label(m), (8, -16), ("sans-serif", 13).into_font().color(&red))
+            + Text::new(text, (8, -16), ("sans-serif", 13).into_font().color(&red))
     }))?;
     chart
         .configure_series_labels()

@@ -14,3 +14,4 @@ mod passes;
 mod scene_model;
 mod antialias;
 mod stress;
+mod tradeoff;

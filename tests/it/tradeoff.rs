@@ -1,0 +1,103 @@
+//! `raytracer tradeoff`: the CSV and plot it writes, and what the weight norms do.
+
+use crate::harness::*;
+use std::path::Path;
+
+fn job_file(dir: &Path, scene: &str, size: u32) -> std::path::PathBuf {
+    let text = format!(
+        "[defaults]\nsize = [{size}, {size}]\nshadows = true\nshade_back = true\nsampler = \"jittered\"\nldr = [\"{{name}}.png\"]\n\n\
+         [[job]]\nname = \"study\"\nscene = {:?}\nbounces = 3\nweight = 0.01\n",
+        repo(&format!("scenes/course/{scene}")).to_str().unwrap()
+    );
+    let path = dir.join("study.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The CSV's rows as maps from column name to value.
+fn rows(csv: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().map(|h| h.to_string()).zip(l.split(',').map(str::to_string)).collect()).collect()
+}
+
+#[test]
+fn tradeoff_writes_a_csv_row_per_combination_and_a_plot() {
+    let dir = scratch();
+    let jobs = job_file(dir.path(), "scene4_14_faceted_gem.txt", 24);
+    let out = dir.path().join("out");
+    raytracer_ok(
+        dir.path(),
+        &[
+            "tradeoff",
+            jobs.to_str().unwrap(),
+            "--vary",
+            "samples=1,4",
+            "--vary",
+            "bounces=0,2",
+            "--reference",
+            "samples=16,bounces=5,weight=0",
+            "--repeats",
+            "1",
+            "--out-dir",
+            out.to_str().unwrap(),
+        ],
+    );
+    let csv = std::fs::read_to_string(out.join("tradeoff.csv")).unwrap();
+    let rows = rows(&csv);
+    assert_eq!(rows.len(), 4, "{csv}");
+    for row in &rows {
+        let rmse: f64 = row["rmse"].parse().unwrap();
+        let mean: f64 = row["mean_abs"].parse().unwrap();
+        assert!(rmse > 0.0 && rmse >= mean && row["seconds"].parse::<f64>().unwrap() > 0.0, "{row:?}");
+    }
+    // More bounces and more samples each cut the error on the gem.
+    let rmse = |s: &str, b: &str| -> f64 {
+        rows.iter().find(|r| r["samples"] == s && r["bounces"] == b).unwrap()["rmse"].parse().unwrap()
+    };
+    assert!(rmse("1", "2") < rmse("1", "0") && rmse("4", "2") < rmse("1", "2"), "{csv}");
+    assert!(rows.iter().any(|r| r["pareto"] == "true"));
+    let plot = load(&out.join("study.png"));
+    assert_eq!((plot.width, plot.height), (1100, 760));
+}
+
+#[test]
+fn course_weight_norm_never_cuts_a_course_scene_but_max_does() {
+    // The glass sphere at the course's switches (-bounces 5 -weight 0.01): its
+    // transparentColor 0.7 0.7 0.7 has Euclidean length 1.21 and its reflectiveColor
+    // 0.3 0.3 0.3 has 0.52, so under the course's norm no ray's weight falls below
+    // 0.52⁵ = 0.038 and the cut-off never bites; under `max` reflected rays fall by 0.3
+    // per bounce (0.3⁴ < 0.01) and it does.
+    let dir = scratch();
+    let jobs = job_file(dir.path(), "scene4_09_transparent_sphere_2.0.txt", 24);
+    let out = dir.path().join("out");
+    let args = ["tradeoff", jobs.to_str().unwrap(), "--vary", "bounces=5", "--vary", "weight=0,0.01"];
+    let mut args: Vec<&str> = args.to_vec();
+    args.extend(["--vary", "weight_norm=course,max", "--repeats", "1", "--out-dir", out.to_str().unwrap()]);
+    args.extend(["--reference", "samples=1,bounces=5,weight=0"]);
+    raytracer_ok(dir.path(), &args);
+    let rows = rows(&std::fs::read_to_string(out.join("tradeoff.csv")).unwrap());
+    let rays = |w: &str, norm: &str| -> u64 {
+        rows.iter().find(|r| r["weight"] == w && r["weight_norm"] == norm).unwrap()["rays"].parse().unwrap()
+    };
+    println!("rays: weight 0: {}, 0.01 course: {}, 0.01 max: {}", rays("0", "course"), rays("0.01", "course"), rays("0.01", "max"));
+    assert_eq!(rays("0.01", "course"), rays("0", "course"));
+    assert!(rays("0.01", "max") < rays("0", "max"));
+}
+
+#[test]
+fn tradeoff_refuses_unknown_settings_and_bad_values() {
+    let dir = scratch();
+    let jobs = job_file(dir.path(), "scene4_01_sphere_shadow.txt", 8);
+    for (vary, message) in [
+        ("colour=1,2", "unknown setting 'colour'"),
+        ("samples=3", "jittered sampling needs a square number of samples"),
+        ("bounces=100", "bounces=100: expected bounces in 0..=64"),
+        ("weight=-1", "weight=-1: expected a non-negative weight"),
+    ] {
+        let out = raytracer(dir.path(), &["tradeoff", jobs.to_str().unwrap(), "--vary", vary, "--out-dir", "o"]);
+        let (stderr, code) = stderr_and_code(&out);
+        assert_eq!(code, 2, "{vary}: {stderr}");
+        assert!(stderr.contains(message), "{vary}: {stderr}");
+    }
+}
