@@ -3,9 +3,9 @@
 //! which becomes the same [`Job`] a job file would.
 
 use crate::aov::{Aov, PassSet};
+use crate::filter::{Filter, FilterKind};
 use crate::job::{Job, Preview};
 use crate::output::{ExrSettings, PreviewMapping};
-use crate::filter::{Filter, FilterKind};
 use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel};
 use clap::{Parser, Subcommand};
@@ -222,7 +222,8 @@ fn antialias_flag(flag: &str, args: &mut Args<'_>, settings: &mut RenderSettings
     };
     if let Some(kind) = sampler {
         let n: i64 = args.number(flag, "a whole number of samples")?;
-        settings.samples = sampler::resolve_samples(Some(n), Some(kind)).map_err(|e| UsageError(format!("{flag}: {e}")))?;
+        settings.samples =
+            sampler::resolve_samples(Some(n), Some(kind)).map_err(|e| UsageError(format!("{flag}: {e}")))?;
         settings.sampler = kind;
         return Ok(());
     }
@@ -260,10 +261,12 @@ mod tests {
 
     #[test]
     fn antialiasing_flags_parse() {
-        let job = parse_course(&words("-input a -size 8 8 -output o.tga -jittered_samples 16 -tent_filter 1.5")).unwrap();
+        let job =
+            parse_course(&words("-input a -size 8 8 -output o.tga -jittered_samples 16 -tent_filter 1.5")).unwrap();
         assert_eq!((job.settings.samples, job.settings.sampler), (16, SamplerKind::Jittered));
         assert_eq!(job.settings.filter, Filter::Tent { radius: 1.5 });
-        let job = parse_course(&words("-input a -size 8 8 -output o.tga -random_samples 3 -gaussian_filter 0.4")).unwrap();
+        let job =
+            parse_course(&words("-input a -size 8 8 -output o.tga -random_samples 3 -gaussian_filter 0.4")).unwrap();
         assert_eq!((job.settings.samples, job.settings.sampler), (3, SamplerKind::Random));
         assert_eq!(job.settings.filter, Filter::Gaussian { sigma: 0.4 });
         let job = parse_course(&words("-input a -size 8 8 -output o.tga")).unwrap();

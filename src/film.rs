@@ -191,7 +191,12 @@ impl Splats {
                     own_weight = w;
                 }
                 let i = (y - self.top) as usize * self.width as usize + x as usize;
-                accumulate(&mut self.sums[i * self.stride..(i + 1) * self.stride], &mut self.weights[i], w, &self.values);
+                accumulate(
+                    &mut self.sums[i * self.stride..(i + 1) * self.stride],
+                    &mut self.weights[i],
+                    w,
+                    &self.values,
+                );
             }
         }
         own_weight

@@ -21,8 +21,8 @@
 use super::{Job, Preview};
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Result};
-use crate::output::{ExrCompression, ExrSettings, PreviewMapping};
 use crate::filter::RawFilter;
+use crate::output::{ExrCompression, ExrSettings, PreviewMapping};
 use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel, WeightNorm};
 use imgtool::tonemap::{Operator, Quantise, Tonemap, Transfer};
@@ -205,7 +205,6 @@ pub struct RawExr {
     /// Lossless compression: `zip` (default), `zips`, `piz`, `rle` or `none`.
     pub compression: Option<ExrCompression>,
 }
-
 
 /// The `depth` preview range.
 #[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq)]

@@ -252,9 +252,8 @@ fn timed(world: &World, settings: &RenderSettings, job: &Job, repeats: u32) -> (
 
 /// The film's beauty RGB, clamped to [0, 1], as an imgtool image.
 pub fn beauty_image(film: &Film) -> Result<imgtool::Image> {
-    let plane = film
-        .plane(crate::aov::Aov::Beauty)
-        .ok_or_else(|| Error::Settings("the film has no beauty plane".into()))?;
+    let plane =
+        film.plane(crate::aov::Aov::Beauty).ok_or_else(|| Error::Settings("the film has no beauty plane".into()))?;
     let mut image = imgtool::Image::new(film.width as usize, film.height as usize);
     for (c, name) in ["R", "G", "B"].iter().enumerate() {
         let data = plane.data.chunks_exact(4).map(|p| p[c].clamp(0.0, 1.0)).collect();
@@ -297,7 +296,8 @@ pub fn describe(s: &RenderSettings) -> String {
 
 /// The CSV text of every measurement.
 pub fn csv(rows: &[Measurement]) -> String {
-    let mut out = String::from("job,samples,sampler,bounces,weight,weight_norm,seconds,rays,rmse,mean_abs,flip,pareto\n");
+    let mut out =
+        String::from("job,samples,sampler,bounces,weight,weight_norm,seconds,rays,rmse,mean_abs,flip,pareto\n");
     for r in rows {
         let s = &r.settings;
         let norm = if s.weight_norm == WeightNorm::Max { "max" } else { "course" };

@@ -62,7 +62,12 @@ fn box_filtered_samples_converge_to_the_exact_edge_coverage() {
     let exact = grey_image(size, &edge_coverage(size));
     let desc = parse(EDGE);
     let mut last = f64::INFINITY;
-    for (sampler, n) in [(SamplerKind::Uniform, 1), (SamplerKind::Jittered, 4), (SamplerKind::Jittered, 16), (SamplerKind::Jittered, 64)] {
+    for (sampler, n) in [
+        (SamplerKind::Uniform, 1),
+        (SamplerKind::Jittered, 4),
+        (SamplerKind::Jittered, 16),
+        (SamplerKind::Jittered, 64),
+    ] {
         let (film, _) = render_desc(&desc, size, size, &antialiased(sampler, n, Filter::default()), PassSet::BEAUTY);
         let red: Vec<f32> = film.plane(Aov::Beauty).unwrap().data.chunks_exact(4).map(|p| p[0]).collect();
         let report = compare(&exact, &grey_image(size, &red), &DiffOptions::default()).unwrap();
@@ -74,7 +79,8 @@ fn box_filtered_samples_converge_to_the_exact_edge_coverage() {
         }
     }
     // A uniform 16 × 16 grid puts the coverage within about 1/16 of exact everywhere.
-    let (film, _) = render_desc(&desc, size, size, &antialiased(SamplerKind::Uniform, 256, Filter::default()), PassSet::BEAUTY);
+    let (film, _) =
+        render_desc(&desc, size, size, &antialiased(SamplerKind::Uniform, 256, Filter::default()), PassSet::BEAUTY);
     let red: Vec<f32> = film.plane(Aov::Beauty).unwrap().data.chunks_exact(4).map(|p| p[0]).collect();
     let report = compare(&exact, &grey_image(size, &red), &DiffOptions::default()).unwrap();
     println!("uniform 256: max abs {:.5}", report.overall.max_abs);
@@ -93,9 +99,12 @@ fn every_filter_keeps_a_flat_image_flat_up_to_the_borders() {
     );
     for filter in [Filter::Box { radius: 1.5 }, Filter::Tent { radius: 2.0 }, Filter::Gaussian { sigma: 0.8 }] {
         let (film, _) = render_desc(&desc, 9, 7, &antialiased(SamplerKind::Random, 5, filter), PassSet::BEAUTY);
-        let worst = film.plane(Aov::Beauty).unwrap().data.chunks_exact(4).fold(0.0f32, |w, p| {
-            w.max((p[0] - 0.3).abs()).max((p[1] - 0.6).abs()).max((p[2] - 0.9).abs())
-        });
+        let worst = film
+            .plane(Aov::Beauty)
+            .unwrap()
+            .data
+            .chunks_exact(4)
+            .fold(0.0f32, |w, p| w.max((p[0] - 0.3).abs()).max((p[1] - 0.6).abs()).max((p[2] - 0.9).abs()));
         println!("{filter:?}: worst |pixel − background| = {worst:e}");
         assert!(worst < 1e-6, "{filter:?}: {worst}");
     }
@@ -177,7 +186,20 @@ fn course_flags_and_job_keys_antialias_the_same_way() {
     let scene = scene.to_str().unwrap();
     raytracer_ok(
         dir.path(),
-        &["-input", scene, "-size", "40", "40", "-output", "cli.tga", "-shadows", "-jittered_samples", "9", "-tent_filter", "1"],
+        &[
+            "-input",
+            scene,
+            "-size",
+            "40",
+            "40",
+            "-output",
+            "cli.tga",
+            "-shadows",
+            "-jittered_samples",
+            "9",
+            "-tent_filter",
+            "1",
+        ],
     );
     let job = format!(
         "[[job]]\nname = \"job\"\nscene = {scene:?}\nsize = [40, 40]\nshadows = true\nsamples = 9\nsampler = \"jittered\"\n\
@@ -186,13 +208,18 @@ fn course_flags_and_job_keys_antialias_the_same_way() {
     std::fs::write(dir.path().join("j.toml"), job).unwrap();
     raytracer_ok(dir.path(), &["render", "j.toml"]);
     raytracer_ok(dir.path(), &["-input", scene, "-size", "40", "40", "-output", "plain.tga", "-shadows"]);
-    let (cli, job, plain) = (load(&dir.path().join("cli.tga")), load(&dir.path().join("job.tga")), load(&dir.path().join("plain.tga")));
+    let (cli, job, plain) =
+        (load(&dir.path().join("cli.tga")), load(&dir.path().join("job.tga")), load(&dir.path().join("plain.tga")));
     let exact = DiffOptions { exact8: true, ..DiffOptions::default() };
     assert_eq!(compare(&cli, &job, &exact).unwrap().overall.max_abs, 0.0, "CLI and job file differ");
     let report = compare(&plain, &cli, &DiffOptions::default()).unwrap();
-    println!("antialiased vs 1 sample: mean abs {:.5}, {} pixels differ", report.overall.mean_abs, report.overall.pixels_over_fail);
+    println!(
+        "antialiased vs 1 sample: mean abs {:.5}, {} pixels differ",
+        report.overall.mean_abs, report.overall.pixels_over_fail
+    );
     assert!(report.overall.pixels_over_fail > 20, "antialiasing changed almost nothing");
-    let out = raytracer(dir.path(), &["-input", scene, "-size", "4", "4", "-output", "x.tga", "-jittered_samples", "5"]);
+    let out =
+        raytracer(dir.path(), &["-input", scene, "-size", "4", "4", "-output", "x.tga", "-jittered_samples", "5"]);
     let (stderr, code) = stderr_and_code(&out);
     assert_eq!(code, 2);
     assert!(stderr.contains("square number of samples"), "{stderr}");

@@ -27,14 +27,27 @@ pub fn parse(text: &str) -> SceneDesc {
 }
 
 /// Builds and renders a scene description.
-pub fn render_desc(desc: &SceneDesc, w: u32, h: u32, settings: &RenderSettings, passes: PassSet) -> (Film, RenderStats) {
+pub fn render_desc(
+    desc: &SceneDesc,
+    w: u32,
+    h: u32,
+    settings: &RenderSettings,
+    passes: PassSet,
+) -> (Film, RenderStats) {
     let world = World::build(desc, w, h).unwrap_or_else(|e| panic!("{e}"));
     render(&world, settings, w, h, passes, &|_| {})
 }
 
 /// The course's switches for reflective and transparent scenes, Blinn highlights.
 pub fn course_settings(bounces: u32) -> RenderSettings {
-    RenderSettings { shadows: true, bounces, weight: 0.01, shade_back: true, specular: SpecularModel::Blinn, ..RenderSettings::default() }
+    RenderSettings {
+        shadows: true,
+        bounces,
+        weight: 0.01,
+        shade_back: true,
+        specular: SpecularModel::Blinn,
+        ..RenderSettings::default()
+    }
 }
 
 fn stress_scene(name: &str) -> SceneDesc {
@@ -48,7 +61,8 @@ fn course_scene(name: &str) -> SceneDesc {
 /// `(mean abs × 255, % pixels off by > 16/255)` of the clamped beauty RGB.
 pub fn difference(reference: &Film, test: &Film) -> (f64, f64) {
     let options = DiffOptions { fail: 16.0 / 255.0, fail_percent: 100.0, ..DiffOptions::default() };
-    let (a, b) = (raytracer::tradeoff::beauty_image(reference).unwrap(), raytracer::tradeoff::beauty_image(test).unwrap());
+    let (a, b) =
+        (raytracer::tradeoff::beauty_image(reference).unwrap(), raytracer::tradeoff::beauty_image(test).unwrap());
     let report = compare(&a, &b, &options).unwrap();
     (report.overall.mean_abs * 255.0, report.overall.percent_over_fail)
 }
@@ -116,7 +130,12 @@ fn assert_sound(what: &str, desc: &SceneDesc, size: u32, settings: &RenderSettin
     let passes: PassSet = [Aov::Beauty, Aov::Depth, Aov::Normal].into_iter().collect();
     let (film, stats) = render_desc(desc, size, size, settings, passes);
     let found = speckles(&film);
-    println!("{what}: {} non-finite samples, {} speckles {:?}", stats.non_finite, found.len(), &found[..found.len().min(8)]);
+    println!(
+        "{what}: {} non-finite samples, {} speckles {:?}",
+        stats.non_finite,
+        found.len(),
+        &found[..found.len().min(8)]
+    );
     assert_eq!(stats.non_finite, 0, "{what}: NaN or Inf samples");
     assert!(found.is_empty(), "{what}: speckles at {found:?}");
     film
@@ -159,7 +178,8 @@ fn assert_invariant(scale: f64, distance: f64) {
         let desc = course_scene(name);
         let settings = course_settings(bounces);
         let (reference, _) = render_desc(&desc, 100, 100, &settings, PassSet::BEAUTY);
-        let (test, stats) = render_desc(&moved(&desc, scale, direction * distance), 100, 100, &settings, PassSet::BEAUTY);
+        let (test, stats) =
+            render_desc(&moved(&desc, scale, direction * distance), 100, 100, &settings, PassSet::BEAUTY);
         assert_eq!(stats.non_finite, 0);
         assert_renders_like(&format!("{name} scaled {scale:e}, moved {distance:e}"), &reference, &test);
     }

@@ -80,7 +80,12 @@ fn course_weight_norm_never_cuts_a_course_scene_but_max_does() {
     let rays = |w: &str, norm: &str| -> u64 {
         rows.iter().find(|r| r["weight"] == w && r["weight_norm"] == norm).unwrap()["rays"].parse().unwrap()
     };
-    println!("rays: weight 0: {}, 0.01 course: {}, 0.01 max: {}", rays("0", "course"), rays("0.01", "course"), rays("0.01", "max"));
+    println!(
+        "rays: weight 0: {}, 0.01 course: {}, 0.01 max: {}",
+        rays("0", "course"),
+        rays("0.01", "course"),
+        rays("0.01", "max")
+    );
     assert_eq!(rays("0.01", "course"), rays("0", "course"));
     assert!(rays("0.01", "max") < rays("0", "max"));
 }
