@@ -30,22 +30,14 @@ impl RayPre {
         // Arrays rather than `Vec3A` indexing: a runtime index into a glam vector is a
         // `match`, which made this setup a fifth of a short ray's cost.
         let a = ray.dir.abs().to_array();
-        let kz = if a[0] >= a[1] && a[0] >= a[2] {
-            0
-        } else if a[1] >= a[2] {
-            1
-        } else {
-            2
-        };
+        // Branch-free: random directions made these comparisons a mispredicted branch
+        // per ray. kz is the largest component (x, then y, on ties, as before).
+        let x_largest = (a[0] >= a[1]) & (a[0] >= a[2]);
+        let kz = (!x_largest as usize) * (1 + (a[1] < a[2]) as usize);
         let d = ray.dir.to_array();
-        let (kx, ky) = match (kz, d[kz] < 0.0) {
-            (0, false) => (1, 2),
-            (0, true) => (2, 1),
-            (1, false) => (2, 0),
-            (1, true) => (0, 2),
-            (_, false) => (0, 1),
-            (_, true) => (1, 0),
-        };
+        // (kz + 1, kz + 2) mod 3, swapped for a negative dz to keep the winding.
+        const NEXT: [[usize; 2]; 6] = [[1, 2], [2, 1], [2, 0], [0, 2], [0, 1], [1, 0]];
+        let [kx, ky] = NEXT[(2 * kz + (d[kz] < 0.0) as usize) % 6];
         // One 4-wide division gives the same three quotients as three scalar ones.
         let shear = Vec3A::new(d[kx], d[ky], 1.0) / Vec3A::splat(d[kz]);
         RayPre { kx, ky, kz, shear }

@@ -8,6 +8,7 @@ mod fuzz_props;
 mod bvh;
 mod course_cli;
 mod course_reference;
+mod determinism;
 mod interop;
 mod jobs;
 mod passes;

@@ -1,0 +1,74 @@
+//! The same bits for 1, 2 or 16 threads and any tile order: renders of scenes that
+//! exercise every part of the tracer (a BVH over a mesh, refraction inside a closed
+//! mesh, spheres, planes, shadow rays) are compared bit for bit across thread counts,
+//! and across two 16-thread runs (whose work-stealing order differs).
+
+use crate::harness::*;
+use raytracer::aov::PassSet;
+use raytracer::film::Film;
+use raytracer::render::render;
+use raytracer::settings::RenderSettings;
+use raytracer::world::World;
+
+fn film_bits(film: &Film) -> Vec<Vec<u32>> {
+    film.planes.iter().map(|p| p.data.iter().map(|v| v.to_bits()).collect()).collect()
+}
+
+fn render_with(threads: usize, world: &World, settings: &RenderSettings, size: u32) -> Vec<Vec<u32>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| film_bits(&render(world, settings, size, size, PassSet::all(), &|_| {}).0))
+}
+
+fn check_scene(scene: &str, settings: RenderSettings, size: u32) {
+    let desc = raytracer::scene::load(&repo(&format!("scenes/course/{scene}"))).unwrap();
+    let world = World::build(&desc, size, size).unwrap();
+    let one = render_with(1, &world, &settings, size);
+    for threads in [2, 16, 16] {
+        assert!(render_with(threads, &world, &settings, size) == one, "{scene}: {threads} threads changed the film");
+    }
+}
+
+fn whitted(bounces: u32) -> RenderSettings {
+    RenderSettings { shadows: true, shade_back: true, bounces, weight: 0.01, ..RenderSettings::default() }
+}
+
+#[test]
+fn gem_is_the_same_for_any_thread_count() {
+    check_scene("scene4_14_faceted_gem.txt", whitted(5), 96);
+}
+
+#[test]
+fn bunny_mesh_is_the_same_for_any_thread_count() {
+    check_scene("scene3_04_bunny_mesh_1k.txt", whitted(0), 96);
+}
+
+#[test]
+fn transparent_spheres_are_the_same_for_any_thread_count() {
+    check_scene("scene4_09_transparent_sphere_2.0.txt", whitted(5), 96);
+    check_scene("scene4_06_transparentBars.txt", whitted(5), 96);
+}
+
+#[test]
+fn the_binary_writes_the_same_exr_for_1_and_2_threads() {
+    let dir = scratch();
+    let jobs = dir.path().join("jobs.toml");
+    let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
+    std::fs::write(
+        &jobs,
+        format!(
+            "[[job]]\nname = \"gem\"\nscene = {:?}\nsize = [64, 64]\nshadows = true\nbounces = 3\npasses = \"all\"\nexr = \"{{name}}.exr\"\n",
+            scene.display().to_string()
+        ),
+    )
+    .unwrap();
+    let mut bytes = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(threads);
+        raytracer_ok(dir.path(), &["render", "jobs.toml", "--threads", threads, "--out-dir", out.to_str().unwrap()]);
+        bytes.push(load(&out.join("gem.exr")));
+    }
+    assert_eq!(bytes[0].channels.len(), bytes[1].channels.len());
+    for (a, b) in bytes[0].channels.iter().zip(&bytes[1].channels) {
+        assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()), "channel {}", a.name);
+    }
+}
