@@ -52,7 +52,7 @@ const CASES: &[(&str, &str)] = &[
     ("scene/singular-matrix", r#"6:3: the transform is singular (it flattens space): it cannot be inverted"#),
     ("scene/singular-scale", r#"6:3: the transform is singular (it flattens space): it cannot be inverted"#),
     ("scene/sphere-without-radius", r#"6:3: Sphere has no radius"#),
-    ("scene/too-large-number", r#"6:23: '1e9' after 'center' is too large: numbers in a scene are limited to ±1e6"#),
+    ("scene/too-large-number", r#"6:23: '1e9' after 'center' is too large: numbers in a scene are limited to ±1e8"#),
     ("scene/transform-without-object", r#"6:31: Transform has no object"#),
     ("scene/truncated-after-keyword", r#"4:6: expected '{' after 'Group', found the end of the file"#),
     ("scene/truncated-camera", r#"1:32: expected a number after 'center', found the end of the file"#),

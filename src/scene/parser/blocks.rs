@@ -121,7 +121,7 @@ impl<'a> Parser<'a> {
             Ok(true)
         })?;
         // A term below 1e-6 would vanish in f32 and leave a falloff of ~0 to divide by.
-        let tiny = 1.0 / self.limits.max_magnitude;
+        let tiny = 1e-6;
         if attenuation.iter().any(|&a| a < 0.0 || (a > 0.0 && a < tiny)) || attenuation.iter().all(|&a| a == 0.0) {
             return Err(Error::at(
                 &attenuation_span,

@@ -34,7 +34,7 @@ pub struct Limits {
     pub max_scene_bytes: u64,
     /// Largest OBJ file, in bytes (default 2 GiB: room for 20 million faces).
     pub max_mesh_bytes: u64,
-    /// Largest magnitude of any number in a scene (default 1e6), and of any entry of a
+    /// Largest magnitude of any number in a scene (default 1e8: room for a scene moved 10⁶ units away), and of any entry of a
     /// composed transform and its inverse. Keeps every product the f32 renderer forms
     /// (squares of distances, cross products of edges) far from overflow, so a scene
     /// that loads can never put an Inf or a NaN into a pixel.
@@ -47,7 +47,7 @@ pub const DEFAULT_LIMITS: Limits = Limits {
     max_primitives: 20_000_000,
     max_scene_bytes: 256 << 20,
     max_mesh_bytes: 2 << 30,
-    max_magnitude: 1e6,
+    max_magnitude: 1e8,
 };
 
 impl Default for Limits {

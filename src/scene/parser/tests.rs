@@ -45,7 +45,7 @@ fn numbers_must_be_finite_and_bounded() {
         ("nan", "expected a finite number after 'radius', found 'nan'"),
         ("inf", "expected a finite number after 'radius', found 'inf'"),
         ("1e999", "expected a finite number after 'radius', found '1e999'"),
-        ("1e7", "'1e7' after 'radius' is too large: numbers in a scene are limited to ±1e6"),
+        ("1e9", "'1e9' after 'radius' is too large: numbers in a scene are limited to ±1e8"),
         ("one", "expected a number after 'radius', found 'one'"),
     ] {
         let message =
@@ -71,8 +71,10 @@ fn nesting_beyond_the_limit_is_an_error_not_a_stack_overflow() {
 #[test]
 fn composed_transforms_must_stay_invertible() {
     let nested = "Transform { UniformScale 0.001 ".repeat(3);
-    let text = with_group(&format!("Group {{ numObjects 1 MaterialIndex 0 {nested} Sphere {{ radius 1 }} }} }} }} }}"));
-    assert!(err(&text).contains("the transforms down to here scale by more than 1e6"), "{}", err(&text));
+    let text = with_group(&format!(
+        "Group {{ numObjects 1 MaterialIndex 0 {nested}{nested} Sphere {{ radius 1 }} }} }} }} }} }} }} }}"
+    ));
+    assert!(err(&text).contains("the transforms down to here scale by more than 1e8"), "{}", err(&text));
     let two = "Transform { UniformScale 0.01 ".repeat(2);
     assert!(
         parse(&with_group(&format!("Group {{ numObjects 1 MaterialIndex 0 {two} Sphere {{ radius 1 }} }} }} }}")))
