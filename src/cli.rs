@@ -5,7 +5,7 @@
 use crate::aov::{Aov, PassSet};
 use crate::filter::{Filter, FilterKind};
 use crate::job::{Job, Preview};
-use crate::output::{ExrSettings, PreviewMapping};
+use crate::output::{ExrSettings, LdrFormat, PreviewMapping};
 use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel};
 use clap::{Parser, Subcommand};
@@ -195,6 +195,11 @@ pub fn parse_course(words: &[OsString]) -> Result<Job, UsageError> {
     let scene = input.ok_or_else(|| UsageError("-input is required".into()))?;
     let (width, height) = size.ok_or_else(|| UsageError("-size is required".into()))?;
     let output = output.ok_or_else(|| UsageError("-output is required".into()))?;
+    for path in std::iter::once(&output).chain(previews.iter().map(|p| &p.path)) {
+        if LdrFormat::from_path(path).is_err() {
+            return Err(UsageError(format!("{}: an output image must end in .tga or .png", path.display())));
+        }
+    }
     let name = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "course".into());
     Ok(Job {
         name,

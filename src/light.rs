@@ -60,10 +60,13 @@ impl Light {
                 let offset = position - p;
                 let distance = offset.length();
                 let falloff = a + b * distance + c * distance * distance;
-                if !(distance > 0.0) || !(falloff > 0.0) {
+                let color = color / falloff;
+                // At (or numerically at) a light without a constant term the falloff is
+                // ~0: nothing meaningful arrives, and an Inf must not reach the film.
+                if !(distance > 0.0) || !(falloff > 0.0) || !color.is_finite() {
                     return None;
                 }
-                Some(Incidence { to_light: offset / distance, color: color / falloff, distance })
+                Some(Incidence { to_light: offset / distance, color, distance })
             }
         }
     }

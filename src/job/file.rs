@@ -22,7 +22,7 @@ use super::{Job, Preview};
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Result};
 use crate::filter::RawFilter;
-use crate::output::{ExrCompression, ExrSettings, PreviewMapping};
+use crate::output::{ExrCompression, ExrSettings, LdrFormat, PreviewMapping};
 use crate::sampler::{self, SamplerKind};
 use crate::settings::{MAX_BOUNCES, RenderSettings, SpecularModel, WeightNorm};
 use imgtool::tonemap::{Operator, Quantise, Tonemap, Transfer};
@@ -521,6 +521,9 @@ fn resolve(
     let exr_table = raw.exr.as_ref().map(RawExrSpec::table).unwrap_or_default();
     let exr = exr_table.path.as_deref().map(outputs);
     let ldr: Vec<PathBuf> = raw.ldr.clone().unwrap_or_default().iter().map(|s| outputs(s)).collect();
+    if let Some(bad) = ldr.iter().find(|p| LdrFormat::from_path(p).is_err()) {
+        return Err(format!("ldr output {} must end in .tga or .png", bad.display()));
+    }
     if exr.is_none() && ldr.is_empty() {
         return Err("the job writes nothing: give 'exr' or 'ldr'".into());
     }

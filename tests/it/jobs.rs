@@ -110,3 +110,18 @@ fn exr_table_sets_compression_and_float() {
     assert!(compression.as_deref().is_some_and(|c| c.contains("piz")), "{compression:?}");
     assert!(image.channels.iter().all(|c| c.sample_type.to_string() == "float"));
 }
+
+#[test]
+fn an_ldr_name_without_tga_or_png_is_refused_before_rendering() {
+    let dir = scratch();
+    let jobs = write_job(dir.path(), "[[job]]\nname = \"j\"\nldr = [\"{name}.jpg\"]\n");
+    let (stderr, code) = stderr_and_code(&raytracer(dir.path(), &["render", &jobs]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("j.jpg must end in .tga or .png"), "{stderr}");
+    let scene = repo("scenes/course/scene4_01_sphere_shadow.txt");
+    let out = raytracer(dir.path(), &["-input", scene.to_str().unwrap(), "-size", "4", "4", "-output", "o.jpg"]);
+    let (stderr, code) = stderr_and_code(&out);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("o.jpg: an output image must end in .tga or .png"), "{stderr}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "nothing but the job file");
+}
