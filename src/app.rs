@@ -79,10 +79,10 @@ fn render_file(
     threads: Option<usize>,
     fail_fast: bool,
 ) -> ExitCode {
-    if let Some(n) = threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
-            eprintln!("warning: --threads {n}: {e}");
-        }
+    if let Some(n) = threads
+        && let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global()
+    {
+        eprintln!("warning: --threads {n}: {e}");
     }
     let prepared = file::out_dir(path, options).and_then(|dir| match dir {
         Some(dir) => std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e)),
@@ -100,7 +100,7 @@ fn render_file(
     let mut failed: Vec<(String, u8)> = Vec::new();
     for job in &jobs {
         if let Err(e) = run_one(job, &bars) {
-            let _ = bars.suspend(|| eprintln!("error: job '{}': {e}", job.name));
+            bars.suspend(|| eprintln!("error: job '{}': {e}", job.name));
             failed.push((job.name.clone(), exit_code(&e)));
         }
         total.inc(1);

@@ -6,6 +6,9 @@
 //! [`film`] (per-pass planes) → [`output`] (EXR, TGA, PNG). [`job`] drives it from job
 //! files or the course command line; [`cli`] only parses arguments.
 #![forbid(unsafe_code)]
+// `!(x > 0.0)` is how this crate rejects NaN together with the values out of range;
+// `x <= 0.0` would let NaN through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
 pub mod aov;

@@ -145,7 +145,7 @@ mod tests {
             sphere: Sphere { center: Vec3A::ZERO, radius: 1.0 },
             object_from_world: world_from_object.inverse(),
             world_from_object,
-            normal_to_world: Mat3A::from(world_from_object.matrix3.inverse().transpose()),
+            normal_to_world: world_from_object.matrix3.inverse().transpose(),
         };
         let ray = Ray::new(Vec3A::new(5.0, 0.0, 0.0), -Vec3A::X);
         let t = inst.intersect(&ray, 0.0, f32::INFINITY).unwrap();

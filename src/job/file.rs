@@ -466,16 +466,13 @@ fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec
         return Err("a sweep list is empty".into());
     }
     let sweep = combos.len() > 1;
-    if let Some(suffix) = &raw.suffix {
-        if suffix.len() != combos.len() {
-            return Err(format!("'suffix' has {} names but the sweep has {} jobs", suffix.len(), combos.len()));
-        }
-    }
-    if sweep
-        && !(name.contains("{suffix}") && raw.suffix.is_some())
-        && !name.contains("{bounces}")
-        && !name.contains("{weight}")
+    if let Some(suffix) = &raw.suffix
+        && suffix.len() != combos.len()
     {
+        return Err(format!("'suffix' has {} names but the sweep has {} jobs", suffix.len(), combos.len()));
+    }
+    let named_by_suffix = name.contains("{suffix}") && raw.suffix.is_some();
+    if sweep && !named_by_suffix && !name.contains("{bounces}") && !name.contains("{weight}") {
         return Err("a sweep needs '{suffix}' (with a suffix list), '{bounces}' or '{weight}' in its name".into());
     }
     combos

@@ -74,7 +74,7 @@ fn sigkill_while_writing_leaves_the_old_files_and_the_next_run_cleans_up() {
     child.wait().unwrap();
     assert!(stray.starts_with(".big.exr.") && stray.ends_with(".tmp"), "{stray}");
     assert_old_outputs(dir.path());
-    assert_eq!(temporaries(dir.path()), [stray.clone()], "the killed write leaves its temporary behind");
+    assert_eq!(temporaries(dir.path()), std::slice::from_ref(&stray), "the killed write leaves its temporary behind");
 
     // The clean-up removes temporaries of dead processes untouched for a minute (a
     // fresh one may belong to a live render on another machine sharing the folder).
