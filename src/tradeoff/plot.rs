@@ -80,13 +80,19 @@ fn label(m: &Measurement) -> String {
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
-fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    let error = |m: &Measurement| m.rmse.max(ERROR_FLOOR);
-    let (x0, x1) = range(rows.iter().map(|m| m.seconds.max(1e-4)));
+/// Where a measurement sits on the plot (log axes need positive values).
+fn point(m: &Measurement) -> (f64, f64) {
+    (m.seconds.max(1e-4), m.rmse.max(ERROR_FLOOR))
+}
+
+fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> DrawResult {
+    let (x0, x1) = range(rows.iter().map(|m| point(m).0));
     // Room on the right for the labels of the slowest points.
     let x1 = x1 * 2.5;
-    let (y0, y1) = range(rows.iter().map(error));
+    let (y0, y1) = range(rows.iter().map(|m| point(m).1));
     let mut chart = ChartBuilder::on(root)
         .caption(format!("{title}: render time against error (RMSE vs reference)"), ("sans-serif", 24))
         .margin(16)
@@ -105,6 +111,20 @@ fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Res
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
+    draw_points(&mut chart, rows)?;
+    draw_front(&mut chart, rows)?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()?;
+    Ok(())
+}
+
+/// One series per sample count; filled for the course weight norm, hollow for `max`.
+fn draw_points(chart: &mut Chart<'_, '_>, rows: &[Measurement]) -> DrawResult {
     let mut sample_counts: Vec<u32> = rows.iter().map(|m| m.settings.samples).collect();
     sample_counts.sort_unstable();
     sample_counts.dedup();
@@ -114,23 +134,29 @@ fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Res
         chart
             .draw_series(points.iter().map(|m| {
                 let filled = m.settings.weight_norm == WeightNorm::Course;
-                Circle::new((m.seconds.max(1e-4), error(m)), 5, if filled { c.filled() } else { c.stroke_width(2) })
+                Circle::new(point(m), 5, if filled { c.filled() } else { c.stroke_width(2) })
             }))?
             .label(format!("{n} sample{}", if n == 1 { "" } else { "s" }))
             .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
     }
+    Ok(())
+}
+
+/// The Pareto front as a line, its points ringed, labelled where they are clear of
+/// the last label.
+fn draw_front(chart: &mut Chart<'_, '_>, rows: &[Measurement]) -> DrawResult {
     let mut front: Vec<&Measurement> = rows.iter().filter(|m| m.pareto).collect();
     front.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
     let red = RGBColor(214, 39, 40);
     chart
-        .draw_series(LineSeries::new(front.iter().map(|m| (m.seconds.max(1e-4), error(m))), red.stroke_width(2)))?
+        .draw_series(LineSeries::new(front.iter().map(|m| point(m)), red.stroke_width(2)))?
         .label("Pareto front (filled: course weight norm, hollow: max)")
         .legend(move |(x, y)| PathElement::new(vec![(x - 10, y), (x + 10, y)], red.stroke_width(2)));
-    // Label a front point only when it is clear of the last labelled one.
     let mut last: Option<(f64, f64)> = None;
     chart.draw_series(front.iter().map(|m| {
-        let (t, e) = (m.seconds.max(1e-4), error(m));
-        let clear = last.is_none_or(|(lt, le)| t / lt > 1.8 || le / e > 1.6);
+        let (t, e) = point(m);
+        // A label is ~220 px wide (≈ 4× in time) and ~16 px tall (≈ 1.25× in error).
+        let clear = last.is_none_or(|(lt, le)| t / lt > 4.0 || le / e > 1.25);
         let text = if clear {
             last = Some((t, e));
             label(m)
@@ -141,12 +167,5 @@ fn chart(root: &Area<'_>, title: &str, rows: &[Measurement]) -> std::result::Res
             + Circle::new((0, 0), 8, red.stroke_width(2))
             + Text::new(text, (8, -16), ("sans-serif", 13).into_font().color(&red))
     }))?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()?;
     Ok(())
 }
