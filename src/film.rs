@@ -296,3 +296,46 @@ pub fn sanitised(s: &Sample) -> Sample {
         rays: s.rays,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::Filter;
+    use glam::Vec3A;
+
+    #[test]
+    fn a_nan_sample_cannot_spread_through_the_filter() {
+        // Sanitised before splatting, a NaN sample adds 0 to its neighbours, not NaN.
+        let bad = Sample { beauty: Vec3A::new(f32::NAN, 1.0, f32::INFINITY), depth: f32::NAN, ..Sample::default() };
+        assert!(!is_finite(&bad));
+        let clean = sanitised(&bad);
+        assert!(is_finite(&clean));
+        assert_eq!((clean.beauty, clean.depth), (Vec3A::new(0.0, 1.0, 0.0), 0.0));
+        let filter = Filter::Tent { radius: 1.5 };
+        let mut splats = Splats::new(3, 3, PassSet::BEAUTY, 0, 3, 2);
+        let good = Sample { beauty: Vec3A::ONE, alpha: 1.0, ..Sample::default() };
+        for row in 0..3 {
+            for x in 0..3 {
+                let s = if (x, row) == (1, 1) { clean } else { good };
+                let w = splats.add(&filter, x as f32 + 0.5, row as f32 + 0.5, &s, (x, row));
+                splats.finish_pixel(x, row, &s, w);
+            }
+        }
+        let film = Film::from_splats(3, 3, PassSet::BEAUTY, &[splats]);
+        assert!(film.planes[0].data.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn a_pixel_no_filter_weight_reaches_takes_its_nearest_sample() {
+        // A Gaussian of σ 0.05 reaches 0.15 px: a sample in the pixel's corner weighs
+        // nothing anywhere, so the pixel falls back to that sample rather than 0/0.
+        let filter = Filter::Gaussian { sigma: 0.05 };
+        let mut splats = Splats::new(1, 1, PassSet::BEAUTY, 0, 1, 1);
+        let s = Sample { beauty: Vec3A::new(0.25, 0.5, 0.75), alpha: 1.0, ..Sample::default() };
+        let w = splats.add(&filter, 0.05, 0.95, &s, (0, 0));
+        assert_eq!(w, 0.0);
+        splats.finish_pixel(0, 0, &s, w);
+        let film = Film::from_splats(1, 1, PassSet::BEAUTY, &[splats]);
+        assert_eq!(film.planes[0].data, vec![0.25, 0.5, 0.75, 1.0]);
+    }
+}

@@ -6,7 +6,7 @@
 //!
 //! - `box` of radius r: weight 1 on the square `−r ≤ dx, dy < r` (half-open, so the
 //!   default r = ½ gives every sample to exactly one pixel: a plain average);
-//! - `tent` of radius r: `1 − d/r` for `d = |s − c| < r`, radial as in the course;
+//! - `tent` of radius r: `1 − d/r` for `d = |s − c| < r` (a radial cone);
 //! - `gaussian` of σ: `exp(−d²/2σ²)`, cut at d = 3σ (1 % of its peak).
 //!
 //! ```toml

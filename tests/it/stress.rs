@@ -70,7 +70,7 @@ pub fn difference(reference: &Film, test: &Film) -> (f64, f64) {
 /// Asserts the "renders like" tolerance, printing the figures.
 pub fn assert_renders_like(what: &str, reference: &Film, test: &Film) {
     let (mean, percent) = difference(reference, test);
-    println!("{what}: mean abs {mean:.4}/255, {percent:.3}% pixels off by > 16");
+    println!("{what}: mean abs {mean:.6}/255, {percent:.3}% pixels off by > 16");
     assert!(mean <= 0.5 && percent <= 0.5, "{what}: mean abs {mean:.4}/255, {percent:.3}% pixels off by > 16");
 }
 
