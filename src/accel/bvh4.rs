@@ -40,8 +40,7 @@ struct Node4 {
 }
 
 impl Node4 {
-    const EMPTY: Node4 =
-        Node4 { bounds: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]], child: [0; 4] };
+    const EMPTY: Node4 = Node4 { bounds: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]], child: [0; 4] };
 
     fn set(&mut self, slot: usize, bounds: &Aabb, child: u32) {
         for axis in 0..3 {
@@ -100,6 +99,33 @@ impl BoxRay {
         let near = x0.max(y0).max(z0).max(self.t_min);
         let far = x1.min(y1).min(z1).min(Vec4::splat(t_max)) * FAR_SCALE;
         (near.to_array(), near.cmple(far).bitmask())
+    }
+}
+
+/// The leaf test of a closest-hit traversal.
+pub trait ClosestLeaves {
+    /// Tests leaf items `first..first + count`; returns the distance of a hit it
+    /// accepted (at most `t_max`), which becomes the traversal's new `t_max`.
+    fn test(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
+}
+
+/// The leaf test of an any-hit traversal.
+pub trait AnyLeaves {
+    /// True if any of leaf items `first..first + count` blocks the ray.
+    fn test(&mut self, first: u32, count: u32) -> bool;
+}
+
+impl<F: FnMut(u32, u32, f32) -> Option<f32>> ClosestLeaves for F {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32> {
+        self(first, count, t_max)
+    }
+}
+
+impl<F: FnMut(u32, u32) -> bool> AnyLeaves for F {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32) -> bool {
+        self(first, count)
     }
 }
 
@@ -179,11 +205,10 @@ impl Bvh4 {
         stats
     }
 
-    /// Finds the nearest hit: `leaf(first, count, t_max)` tests a leaf's items and
-    /// returns the distance of a hit it accepted (which becomes the new `t_max`).
-    /// Returns the last accepted distance.
+    /// Finds the nearest hit: `leaf` tests the leaves the ray reaches, nearest first.
+    /// Returns the last distance it accepted.
     #[inline]
-    pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: impl FnMut(u32, u32, f32) -> Option<f32>) -> Option<f32> {
+    pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
         if self.stack_need <= SHALLOW_STACK {
             self.closest_with::<SHALLOW_STACK>(ray, t_max, leaf)
         } else {
@@ -192,12 +217,7 @@ impl Bvh4 {
     }
 
     #[inline(always)]
-    fn closest_with<const N: usize>(
-        &self,
-        ray: &BoxRay,
-        mut t_max: f32,
-        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
-    ) -> Option<f32> {
+    fn closest_with<const N: usize>(&self, ray: &BoxRay, mut t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
         let mut found = None;
         let mut stack = [(0u32, 0.0f32); N];
         let mut top = 0usize;
@@ -226,8 +246,7 @@ impl Bvh4 {
                     current = push_sorted(&mut stack, &mut top, [ea, eb], mask, node, &dist);
                     continue;
                 }
-            } else if let Some(t) = leaf((current & !LEAF) >> COUNT_BITS, (current & (MAX_LEAF_ITEMS - 1)) + 1, t_max)
-            {
+            } else if let Some(t) = leaf.test(leaf_first(current), leaf_count(current), t_max) {
                 t_max = t;
                 found = Some(t);
             }
@@ -246,9 +265,9 @@ impl Bvh4 {
         }
     }
 
-    /// True as soon as `leaf(first, count)` reports a hit in a leaf the ray reaches.
+    /// True as soon as `leaf` reports a hit in a leaf the ray reaches.
     #[inline]
-    pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: impl FnMut(u32, u32) -> bool) -> bool {
+    pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
         if self.stack_need <= SHALLOW_STACK {
             self.any_with::<SHALLOW_STACK>(ray, t_max, leaf)
         } else {
@@ -257,7 +276,7 @@ impl Bvh4 {
     }
 
     #[inline(always)]
-    fn any_with<const N: usize>(&self, ray: &BoxRay, t_max: f32, mut leaf: impl FnMut(u32, u32) -> bool) -> bool {
+    fn any_with<const N: usize>(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
         let mut stack = [0u32; N];
         let mut top = 0usize;
         let mut current = 0u32;
@@ -275,7 +294,7 @@ impl Bvh4 {
                     }
                     continue;
                 }
-            } else if leaf((current & !LEAF) >> COUNT_BITS, (current & (MAX_LEAF_ITEMS - 1)) + 1) {
+            } else if leaf.test(leaf_first(current), leaf_count(current)) {
                 return true;
             }
             if top == 0 {
@@ -285,6 +304,18 @@ impl Bvh4 {
             current = stack[top];
         }
     }
+}
+
+/// The first item of a leaf reference.
+#[inline(always)]
+fn leaf_first(reference: u32) -> u32 {
+    (reference & !LEAF) >> COUNT_BITS
+}
+
+/// The item count of a leaf reference.
+#[inline(always)]
+fn leaf_count(reference: u32) -> u32 {
+    (reference & (MAX_LEAF_ITEMS - 1)) + 1
 }
 
 /// Three or four children hit: pushes all but the nearest, farthest first, and returns

@@ -117,7 +117,7 @@ impl Shapes {
         };
         match &self.bvh {
             Some(bvh) => {
-                bvh.closest(&BoxRay::new(ray, t_min), t_max, leaf);
+                bvh.closest(&BoxRay::new(ray, t_min), t_max, &mut leaf);
             }
             None => {
                 leaf(0, self.shapes.len() as u32, t_max);
@@ -129,11 +129,13 @@ impl Shapes {
     /// True if any shape lies on the ray in `(t_min, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        let leaf = |first: u32, count: u32| {
-            self.shapes[first as usize..(first + count) as usize].iter().any(|s| s.intersect(ray, t_min, t_max).is_some())
+        let mut leaf = |first: u32, count: u32| {
+            self.shapes[first as usize..(first + count) as usize]
+                .iter()
+                .any(|s| s.intersect(ray, t_min, t_max).is_some())
         };
         match &self.bvh {
-            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, leaf),
+            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, &mut leaf),
             None => leaf(0, self.shapes.len() as u32),
         }
     }

@@ -6,7 +6,7 @@
 //! the same slots finds the same hit.
 
 use super::build::Costs;
-use super::bvh4::{BoxRay, Bvh4, BvhStats, TooLarge};
+use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
 
 /// Up to this many blocks are scanned one by one: a tree costs more than it saves.
@@ -103,52 +103,76 @@ impl Triangles {
     /// The nearest hit in `(t_min, t_max)`.
     #[inline]
     pub fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<TriangleSlotHit> {
-        let pre = RayPre4::new(ray);
-        let mut best: Option<TriangleSlotHit> = None;
-        let mut leaf = |first: u32, count: u32, t_max: f32| {
-            let mut accepted = None;
-            for block in first..first + count {
-                let hits = self.blocks[block as usize].intersect(&pre, t_min);
-                // Equal distances compete on the slot, so ties are only possible once
-                // there is a best hit.
-                let mut lanes = if best.is_some() { hits.at_most(t_max) } else { hits.below(t_max) };
-                while lanes != 0 {
-                    let lane = lanes.trailing_zeros() as usize;
-                    lanes &= lanes - 1;
-                    let hit = hits.lane(lane);
-                    let slot = block * 4 + lane as u32;
-                    if best.is_none_or(|b| hit.t < b.hit.t || (hit.t == b.hit.t && slot < b.slot)) {
-                        best = Some(TriangleSlotHit { hit, slot });
-                        accepted = Some(hit.t);
-                    }
-                }
-            }
-            accepted
-        };
+        let mut leaves = Closest { blocks: &self.blocks, pre: RayPre4::new(ray), t_min, best: None };
         match &self.bvh {
             Some(bvh) => {
-                bvh.closest(&BoxRay::new(ray, t_min), t_max, leaf);
+                bvh.closest(&BoxRay::new(ray, t_min), t_max, &mut leaves);
             }
             None => {
-                leaf(0, self.blocks.len() as u32, t_max);
+                leaves.test(0, self.blocks.len() as u32, t_max);
             }
         }
-        best
+        leaves.best
     }
 
     /// True if any triangle lies on the ray in `(t_min, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        let pre = RayPre4::new(ray);
-        let leaf = |first: u32, count: u32| {
-            self.blocks[first as usize..(first + count) as usize]
-                .iter()
-                .any(|block| block.intersect(&pre, t_min).below(t_max) != 0)
-        };
+        let mut leaves = Any { blocks: &self.blocks, pre: RayPre4::new(ray), t_min, t_max };
         match &self.bvh {
-            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, leaf),
-            None => leaf(0, self.blocks.len() as u32),
+            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, &mut leaves),
+            None => leaves.test(0, self.blocks.len() as u32),
         }
+    }
+}
+
+/// The closest-hit leaf test: a named type rather than a closure so that it is
+/// inlined into the traversal loop (the per-ray constants then stay put).
+struct Closest<'a> {
+    blocks: &'a [Triangle4],
+    pre: RayPre4,
+    t_min: f32,
+    best: Option<TriangleSlotHit>,
+}
+
+impl ClosestLeaves for Closest<'_> {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32> {
+        let mut accepted = None;
+        for block in first..first + count {
+            let Some(tri4) = self.blocks.get(block as usize) else { break };
+            let hits = tri4.intersect(&self.pre, self.t_min);
+            // Equal distances compete on the slot, so ties are only possible once
+            // there is a best hit.
+            let mut lanes = if self.best.is_some() { hits.at_most(t_max) } else { hits.below(t_max) };
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let hit = hits.lane(lane);
+                let slot = block * 4 + lane as u32;
+                if self.best.is_none_or(|b| hit.t < b.hit.t || (hit.t == b.hit.t && slot < b.slot)) {
+                    self.best = Some(TriangleSlotHit { hit, slot });
+                    accepted = Some(hit.t);
+                }
+            }
+        }
+        accepted
+    }
+}
+
+/// The any-hit leaf test.
+struct Any<'a> {
+    blocks: &'a [Triangle4],
+    pre: RayPre4,
+    t_min: f32,
+    t_max: f32,
+}
+
+impl AnyLeaves for Any<'_> {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32) -> bool {
+        let blocks = self.blocks.get(first as usize..(first + count) as usize).unwrap_or_default();
+        blocks.iter().any(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0)
     }
 }
 

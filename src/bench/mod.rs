@@ -38,6 +38,10 @@ pub enum BenchCommand {
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+        /// Timed passes (the median is reported; more make the best pass a steadier
+        /// figure on a busy machine).
+        #[arg(long, default_value_t = trace::PASSES)]
+        passes: usize,
     },
     /// Write a ray file for a mesh: a 1000×1000 camera (`primary`) or random rays.
     MakeRays {
@@ -65,12 +69,12 @@ const MAX_RANDOM_RAYS: usize = 100_000_000;
 /// Runs a benchmark subcommand.
 pub fn run(command: BenchCommand) -> Result<()> {
     match command {
-        BenchCommand::Rays { mesh, rays, occluded, threads, json } => {
+        BenchCommand::Rays { mesh, rays, occluded, threads, json, passes } => {
             let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            if threads == 0 {
-                return Err(Error::Settings("--threads must be at least 1".into()));
+            if threads == 0 || passes == 0 {
+                return Err(Error::Settings("--threads and --passes must be at least 1".into()));
             }
-            let report = trace::run(&mesh, &rays, occluded, threads)?;
+            let report = trace::run(&mesh, &rays, occluded, threads, passes)?;
             if json {
                 println!("{}", trace::to_json(&report, &mesh, &rays));
             } else {

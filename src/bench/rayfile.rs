@@ -30,7 +30,10 @@ pub fn read(path: &Path) -> Result<Vec<Ray>> {
     if bytes.len() % RAY_BYTES != 0 || bytes.is_empty() {
         return Err(invalid(
             path,
-            format!("{} bytes is not a positive whole number of {RAY_BYTES}-byte rays (6 little-endian f32)", bytes.len()),
+            format!(
+                "{} bytes is not a positive whole number of {RAY_BYTES}-byte rays (6 little-endian f32)",
+                bytes.len()
+            ),
         ));
     }
     bytes.chunks_exact(RAY_BYTES).enumerate().map(|(i, chunk)| parse_ray(path, i, chunk)).collect()

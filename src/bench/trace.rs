@@ -14,7 +14,7 @@ use std::time::Instant;
 
 /// Rays per work item: large enough to amortise scheduling, small enough to balance.
 const CHUNK: usize = 4096;
-/// Timed passes (the median is reported).
+/// Timed passes by default (the median is reported).
 pub const PASSES: usize = 5;
 
 /// What a benchmark run measured.
@@ -70,8 +70,8 @@ pub fn load_triangles(path: &Path) -> Result<Vec<Triangle>> {
     Ok(triangles)
 }
 
-/// Traces `rays_path` against `mesh_path` with `threads` workers.
-pub fn run(mesh_path: &Path, rays_path: &Path, occluded: bool, threads: usize) -> Result<Report> {
+/// Traces `rays_path` against `mesh_path` with `threads` workers, `passes` timed passes.
+pub fn run(mesh_path: &Path, rays_path: &Path, occluded: bool, threads: usize, passes: usize) -> Result<Report> {
     let triangles = load_triangles(mesh_path)?;
     let rays = rayfile::read(rays_path)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -80,13 +80,12 @@ pub fn run(mesh_path: &Path, rays_path: &Path, occluded: bool, threads: usize) -
         .map_err(|e| Error::Settings(format!("cannot start {threads} threads: {e}")))?;
     pool.install(|| {
         let start = Instant::now();
-        let set = Triangles::new(&triangles).map_err(|_| {
-            Error::io(mesh_path, std::io::Error::other("too many triangles for one BVH"))
-        })?;
+        let set = Triangles::new(&triangles)
+            .map_err(|_| Error::io(mesh_path, std::io::Error::other("too many triangles for one BVH")))?;
         let build_seconds = start.elapsed().as_secs_f64();
         let (hits, sum_t) = trace_all(&set, &rays, occluded);
-        let mut pass_seconds = Vec::with_capacity(PASSES);
-        for _ in 0..PASSES {
+        let mut pass_seconds = Vec::with_capacity(passes);
+        for _ in 0..passes {
             let start = Instant::now();
             std::hint::black_box(trace_all(&set, &rays, occluded));
             pass_seconds.push(start.elapsed().as_secs_f64());

@@ -55,8 +55,14 @@ impl Hit4 {
     /// The full hit of lane `lane` (bit-identical to the scalar test).
     #[inline]
     pub fn lane(&self, lane: usize) -> TriangleHit {
+        // Arrays: indexing a glam vector at run time is a `match`.
         let lane = lane & 3;
-        TriangleHit { t: self.t[lane], b1: self.v[lane] * self.inv_det[lane], b2: self.w[lane] * self.inv_det[lane] }
+        let inv_det = self.inv_det.to_array()[lane];
+        TriangleHit {
+            t: self.t.to_array()[lane],
+            b1: self.v.to_array()[lane] * inv_det,
+            b2: self.w.to_array()[lane] * inv_det,
+        }
     }
 
     /// Lanes whose distance is below `t_max` (strictly).
@@ -111,16 +117,20 @@ impl Triangle4 {
         let zero = Vec4::ZERO;
         let tie = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
         if tie != 0 {
-            redo_in_f64(tie, [ax, ay, bx, by, cx, cy], [&mut u, &mut v, &mut w]);
+            [u, v, w] = redo_in_f64(tie, [ax, ay, bx, by, cx, cy], [u, v, w]);
         }
         let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
         let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let inside = !(negative & positive);
+        // Most blocks a ray reaches miss on every lane: skip the distance then.
+        if inside.bitmask() == 0 {
+            return Hit4 { t: zero, mask: 0, v, w, inv_det: zero };
+        }
         let det = u + v + w;
         let t_scaled = sz * (u * az + v * bz + w * cz);
         let inv_det = det.recip();
         let t = t_scaled * inv_det;
-        let inside = !(negative & positive) & det.cmpne(zero);
-        let hit: BVec4A = inside & t.cmpgt(Vec4::splat(t_min));
+        let hit: BVec4A = inside & det.cmpne(zero) & t.cmpgt(Vec4::splat(t_min));
         Hit4 { t, mask: hit.bitmask(), v, w, inv_det }
     }
 }
@@ -129,14 +139,15 @@ impl Triangle4 {
 /// when any of them is exactly zero (a ray through an edge or a corner).
 #[cold]
 #[inline(never)]
-fn redo_in_f64(lanes: u32, sheared: [Vec4; 6], out: [&mut Vec4; 3]) {
+fn redo_in_f64(lanes: u32, sheared: [Vec4; 6], uvw: [Vec4; 3]) -> [Vec4; 3] {
     let [ax, ay, bx, by, cx, cy] = sheared.map(|s| s.to_array().map(f64::from));
-    let [u, v, w] = out;
+    let [mut u, mut v, mut w] = uvw.map(|e| e.to_array());
     for lane in (0..4).filter(|lane| lanes & (1 << lane) != 0) {
         u[lane] = (cx[lane] * by[lane] - cy[lane] * bx[lane]) as f32;
         v[lane] = (ax[lane] * cy[lane] - ay[lane] * cx[lane]) as f32;
         w[lane] = (bx[lane] * ay[lane] - by[lane] * ax[lane]) as f32;
     }
+    [Vec4::from_array(u), Vec4::from_array(v), Vec4::from_array(w)]
 }
 
 #[cfg(test)]
@@ -161,7 +172,8 @@ mod tests {
     fn every_lane_matches_the_scalar_test_bit_for_bit() {
         let mut s = 7u64;
         for _ in 0..2000 {
-            let tris: Vec<Triangle> = (0..3).map(|_| Triangle { v: [point(&mut s), point(&mut s), point(&mut s)] }).collect();
+            let tris: Vec<Triangle> =
+                (0..3).map(|_| Triangle { v: [point(&mut s), point(&mut s), point(&mut s)] }).collect();
             let packed = Triangle4::pack(&tris);
             let ray = Ray::new(point(&mut s) * 3.0, point(&mut s).normalize_or(Vec3A::Z));
             let (pre, pre4) = (RayPre::new(&ray), RayPre4::new(&ray));
