@@ -225,6 +225,9 @@ pub fn run_one(job: &Job, bars: &MultiProgress) -> Result<JobReport, Error> {
             eprintln!("warning: {}: {warning}", job.scene.display());
         }
         eprintln!("{}", summary(&report));
+        if report.stats.non_finite > 0 {
+            eprintln!("warning: {}: {} samples were NaN or infinite and were set to 0", job.name, report.stats.non_finite);
+        }
     });
     Ok(report)
 }

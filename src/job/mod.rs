@@ -175,6 +175,9 @@ impl Job {
             ("weight_norm", format!("{:?}", s.weight_norm).to_lowercase()),
             ("shade_back", s.shade_back.to_string()),
             ("specular", format!("{:?}", s.specular).to_lowercase()),
+            ("samples", s.samples.to_string()),
+            ("sampler", s.sampler.name().to_string()),
+            ("filter", format!("{} {}", s.filter.name(), s.filter.size())),
             ("version", env!("CARGO_PKG_VERSION").to_string()),
         ]
         .into_iter()
