@@ -138,7 +138,8 @@ int main(int argc, char **argv) {
     Mesh mesh = load_obj(argv[1]);
     size_t n; FileRay *rays = load_rays(argv[2], &n);
     /* Embree's own TBB pool builds; tracing uses our threads. */
-    char config[64]; snprintf(config, sizeof config, "threads=%d", threads);
+    /* One build thread: Embree's TBB workers would otherwise spin beside ours while we trace. */
+    char config[64]; snprintf(config, sizeof config, "threads=1");
     RTCDevice device = rtcNewDevice(config);
     double start = now();
     RTCScene scene = rtcNewScene(device);
