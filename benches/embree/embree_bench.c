@@ -137,10 +137,9 @@ int main(int argc, char **argv) {
     if (threads < 1 || threads > 256) die("--threads must be 1 to 256", argv[0]);
     Mesh mesh = load_obj(argv[1]);
     size_t n; FileRay *rays = load_rays(argv[2], &n);
-    /* Embree's own TBB pool builds; tracing uses our threads. */
-    /* One build thread: Embree's TBB workers would otherwise spin beside ours while we trace. */
-    char config[64]; snprintf(config, sizeof config, "threads=1");
-    RTCDevice device = rtcNewDevice(config);
+    /* Embree builds on one TBB thread and we trace on our own threads: with more, its
+     * idle TBB workers spin beside ours on this 2-core machine and slow the tracing. */
+    RTCDevice device = rtcNewDevice("threads=1");
     double start = now();
     RTCScene scene = rtcNewScene(device);
     RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
