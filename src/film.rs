@@ -244,24 +244,70 @@ fn sample_values(passes: PassSet, s: &Sample, out: &mut [f32]) {
     let mut at = 0;
     for aov in passes.iter() {
         let n = aov.channels().len();
-        let slot = &mut out[at..at + n];
-        let rgb = |slot: &mut [f32], v: glam::Vec3A| slot[..3].copy_from_slice(&v.to_array());
-        match aov {
-            Aov::Beauty => {
-                rgb(slot, s.beauty);
-                slot[3] = s.alpha;
-            }
-            Aov::Direct => rgb(slot, s.direct),
-            Aov::Reflection => rgb(slot, s.reflection),
-            Aov::Transmission => rgb(slot, s.transmission),
-            Aov::Shadow => slot[0] = s.shadow,
-            Aov::Normal => rgb(slot, s.normal),
-            Aov::Depth => slot[0] = s.depth,
-            Aov::Albedo => rgb(slot, s.albedo),
-            Aov::DiffuseDirect => rgb(slot, s.diffuse_direct),
-            Aov::SpecularDirect => rgb(slot, s.specular_direct),
-        }
+        aov_values(aov, s, &mut out[at..at + n]);
         at += n;
+    }
+}
+
+/// The values one pass takes from a sample (as many as the pass has channels).
+#[inline]
+fn aov_values(aov: Aov, s: &Sample, slot: &mut [f32]) {
+    let rgb = |slot: &mut [f32], v: glam::Vec3A| slot[..3].copy_from_slice(&v.to_array());
+    match aov {
+        Aov::Beauty => {
+            rgb(slot, s.beauty);
+            slot[3] = s.alpha;
+        }
+        Aov::Direct => rgb(slot, s.direct),
+        Aov::Reflection => rgb(slot, s.reflection),
+        Aov::Transmission => rgb(slot, s.transmission),
+        Aov::Shadow => slot[0] = s.shadow,
+        Aov::Normal => rgb(slot, s.normal),
+        Aov::Depth => slot[0] = s.depth,
+        Aov::Albedo => rgb(slot, s.albedo),
+        Aov::DiffuseDirect => rgb(slot, s.diffuse_direct),
+        Aov::SpecularDirect => rgb(slot, s.specular_direct),
+    }
+}
+
+/// Whole rows of every plane, for renders whose pixels are exactly one sample each
+/// (the default): the sample goes straight into the film, with no sums, weights or
+/// second full-size buffer.
+pub struct Band<'a> {
+    /// The band's first row, counted from the top.
+    pub first_row: u32,
+    /// Rows in the band.
+    pub rows: u32,
+    slices: Vec<(Aov, &'a mut [f32])>,
+}
+
+impl Film {
+    /// Splits every plane into bands of `rows` rows that threads can fill at once.
+    pub fn bands_mut(&mut self, rows: u32) -> Vec<Band<'_>> {
+        let rows = rows.max(1);
+        let band_pixels = rows as usize * self.width as usize;
+        let height = self.height;
+        let mut bands: Vec<Band<'_>> = (0..height.div_ceil(rows))
+            .map(|i| Band { first_row: i * rows, rows: rows.min(height - i * rows), slices: Vec::new() })
+            .collect();
+        for plane in &mut self.planes {
+            let channels = plane.aov.channels().len();
+            for (band, chunk) in bands.iter_mut().zip(plane.data.chunks_mut(band_pixels * channels)) {
+                band.slices.push((plane.aov, chunk));
+            }
+        }
+        bands
+    }
+}
+
+impl Band<'_> {
+    /// Writes the sample of pixel `index`, counted from the band's first pixel.
+    #[inline]
+    pub fn store(&mut self, index: usize, sample: &Sample) {
+        for (aov, data) in &mut self.slices {
+            let n = aov.channels().len();
+            aov_values(*aov, sample, &mut data[index * n..(index + 1) * n]);
+        }
     }
 }
 

@@ -10,7 +10,8 @@
 use crate::aov::PassSet;
 use crate::film::{self, Film, Splats};
 use crate::integrator::{Integrator, Sample};
-use crate::sampler::PixelSamples;
+use crate::filter::Filter;
+use crate::sampler::{PixelSamples, SamplerKind};
 use crate::settings::RenderSettings;
 use crate::world::World;
 use rayon::prelude::*;
@@ -31,6 +32,24 @@ pub struct RenderStats {
 /// Renders `world` into a new film holding `passes`. `progress` is called with the
 /// number of rows just finished (from any thread).
 pub fn render(
+    world: &World,
+    settings: &RenderSettings,
+    width: u32,
+    height: u32,
+    passes: PassSet,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Film, RenderStats) {
+    if one_sample_per_pixel(settings) {
+        let integrator = Integrator::new(world, *settings, passes);
+        return render_direct(&integrator, width, height, passes, progress);
+    }
+    render_splatted(world, settings, width, height, passes, progress)
+}
+
+/// The general path, which [`render`] takes unless each pixel is one centre sample:
+/// samples splatted through the filter into per-band sums. Public so that tests can
+/// check that both paths give the same bits where both apply.
+pub fn render_splatted(
     world: &World,
     settings: &RenderSettings,
     width: u32,
@@ -63,6 +82,50 @@ pub fn render(
         })
         .collect();
     let film = Film::from_splats(width, height, passes, &splats);
+    (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
+}
+
+/// True when every pixel is exactly its centre sample: one uniform sample and a box
+/// filter too small to reach a neighbour's centre (the default, and the course's).
+fn one_sample_per_pixel(settings: &RenderSettings) -> bool {
+    settings.samples == 1
+        && settings.sampler == SamplerKind::Uniform
+        && matches!(settings.filter, Filter::Box { radius } if radius <= 1.0)
+}
+
+/// The one-sample path: each camera sample is written straight into its pixel. It gives
+/// the splatting path's bits (a lone sample of weight 1 is stored as is) at a fraction
+/// of the memory and bookkeeping, which dominate small course scenes.
+fn render_direct(
+    integrator: &Integrator<'_>,
+    width: u32,
+    height: u32,
+    passes: PassSet,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Film, RenderStats) {
+    let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
+    let mut film = Film::new(width, height, passes);
+    film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
+        let mut counts = (0u64, 0u64);
+        for r in 0..band.rows {
+            // The camera's y runs bottom to top.
+            let y = height - 1 - (band.first_row + r);
+            for x in 0..width {
+                let raw = integrator.sample((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32);
+                counts.0 += raw.rays as u64;
+                let sample = if film::is_finite(&raw) {
+                    raw
+                } else {
+                    counts.1 += 1;
+                    film::sanitised(&raw)
+                };
+                band.store((r * width + x) as usize, &sample);
+            }
+        }
+        rays.fetch_add(counts.0, Ordering::Relaxed);
+        non_finite.fetch_add(counts.1, Ordering::Relaxed);
+        progress(band.rows as u64);
+    });
     (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
 }
 

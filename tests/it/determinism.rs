@@ -72,3 +72,23 @@ fn the_binary_writes_the_same_exr_for_1_and_2_threads() {
         assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()), "channel {}", a.name);
     }
 }
+
+/// The default path writes each centre sample straight into the film; it must give
+/// exactly what splatting the same samples through the box filter gives.
+#[test]
+fn direct_one_sample_path_equals_the_splatting_path() {
+    use raytracer::aov::PassSet;
+    use raytracer::render::{render, render_splatted};
+    use raytracer::settings::RenderSettings;
+    for scene in ["scene4_14_faceted_gem.txt", "scene4_06_transparent_bars.txt", "scene2_13_rotated_squashed_sphere.txt"] {
+        let desc = raytracer::scene::load(&crate::harness::repo(&format!("scenes/course/{scene}"))).unwrap();
+        let world = raytracer::world::World::build(&desc, 61, 47).unwrap();
+        let settings = RenderSettings { shadows: true, bounces: 4, shade_back: true, ..RenderSettings::default() };
+        let (direct, _) = render(&world, &settings, 61, 47, PassSet::all(), &|_| {});
+        let (splatted, _) = render_splatted(&world, &settings, 61, 47, PassSet::all(), &|_| {});
+        for (a, b) in direct.planes.iter().zip(&splatted.planes) {
+            let same = a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "{scene}: pass {} differs between the two paths", a.aov.name());
+        }
+    }
+}
