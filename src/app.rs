@@ -226,7 +226,10 @@ pub fn run_one(job: &Job, bars: &MultiProgress) -> Result<JobReport, Error> {
         }
         eprintln!("{}", summary(&report));
         if report.stats.non_finite > 0 {
-            eprintln!("warning: {}: {} samples were NaN or infinite and were set to 0", job.name, report.stats.non_finite);
+            eprintln!(
+                "warning: {}: {} samples were NaN or infinite and were set to 0",
+                job.name, report.stats.non_finite
+            );
         }
     });
     Ok(report)
@@ -262,7 +265,13 @@ fn info(path: &std::path::Path) -> Result<(), Error> {
         crate::scene::Projection::Perspective { angle_deg } => format!("perspective, angle {angle_deg}°"),
     };
     outln!(out, "camera: {projection}, center {:.4}, direction {:.4}, up {:.4}", c.center, c.direction, c.up);
-    outln!(out, "objects: {} ({} triangles, {} planes)", desc.objects.len(), desc.triangle_count(), world.plane_count());
+    outln!(
+        out,
+        "objects: {} ({} triangles, {} planes)",
+        desc.objects.len(),
+        desc.triangle_count(),
+        world.plane_count()
+    );
     outln!(out, "lights: {}", desc.lights.len());
     for light in &desc.lights {
         match light {

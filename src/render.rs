@@ -9,8 +9,8 @@
 
 use crate::aov::PassSet;
 use crate::film::{self, Film, Splats};
-use crate::integrator::{Integrator, Sample};
 use crate::filter::Filter;
+use crate::integrator::{Integrator, Sample};
 use crate::sampler::{PixelSamples, SamplerKind};
 use crate::settings::RenderSettings;
 use crate::world::World;

@@ -3,8 +3,8 @@
 //! Encoding and atomic writing are `imgtool`'s, shared with its `convert`.
 
 use crate::error::{Error, Result};
-pub use imgtool::ExrCompression;
 use crate::film::Film;
+pub use imgtool::ExrCompression;
 use imgtool::{ExrOptions, Image, SampleType};
 use std::path::Path;
 
@@ -47,7 +47,12 @@ pub fn write_exr(film: &Film, path: &Path, settings: &ExrSettings, attributes: V
                 .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
         }
     }
-    let options = ExrOptions { all_float: settings.float, multi_part: settings.multipart, attributes, compression: settings.compression };
+    let options = ExrOptions {
+        all_float: settings.float,
+        multi_part: settings.multipart,
+        attributes,
+        compression: settings.compression,
+    };
     imgtool::write_exr(path, &image, &options)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })
 }

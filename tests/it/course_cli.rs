@@ -34,8 +34,24 @@ fn depth_and_normals_outputs_follow_the_course() {
     let dir = scratch();
     let scene = repo("scenes/course/scene4_01_sphere_shadow.txt");
     let args = [
-        "-input", scene.to_str().unwrap(), "-size", "30", "20", "-output", "o.tga",
-        "-depth", "9", "11", "d.tga", "-normals", "n.tga", "-gui", "-tessellation", "10", "5", "-gouraud",
+        "-input",
+        scene.to_str().unwrap(),
+        "-size",
+        "30",
+        "20",
+        "-output",
+        "o.tga",
+        "-depth",
+        "9",
+        "11",
+        "d.tga",
+        "-normals",
+        "n.tga",
+        "-gui",
+        "-tessellation",
+        "10",
+        "5",
+        "-gouraud",
     ];
     let stderr = raytracer_ok(dir.path(), &args);
     assert_eq!(stderr.matches("ignored").count(), 3, "{stderr}");

@@ -80,7 +80,9 @@ fn direct_one_sample_path_equals_the_splatting_path() {
     use raytracer::aov::PassSet;
     use raytracer::render::{render, render_splatted};
     use raytracer::settings::RenderSettings;
-    for scene in ["scene4_14_faceted_gem.txt", "scene4_06_transparent_bars.txt", "scene2_13_rotated_squashed_sphere.txt"] {
+    for scene in
+        ["scene4_14_faceted_gem.txt", "scene4_06_transparent_bars.txt", "scene2_13_rotated_squashed_sphere.txt"]
+    {
         let desc = raytracer::scene::load(&crate::harness::repo(&format!("scenes/course/{scene}"))).unwrap();
         let world = raytracer::world::World::build(&desc, 61, 47).unwrap();
         let settings = RenderSettings { shadows: true, bounces: 4, shade_back: true, ..RenderSettings::default() };

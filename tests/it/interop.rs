@@ -34,7 +34,9 @@ fn render_gem(dir: &Path, passes: &str, float: bool) -> std::path::PathBuf {
 fn expected_channels(passes: &[raytracer::aov::Aov], float: bool) -> Vec<(String, &'static str)> {
     let mut out: Vec<(String, &'static str)> = passes
         .iter()
-        .flat_map(|aov| aov.channels().iter().map(move |c| (c.to_string(), if float || aov.is_float() { "float" } else { "half" })))
+        .flat_map(|aov| {
+            aov.channels().iter().map(move |c| (c.to_string(), if float || aov.is_float() { "float" } else { "half" }))
+        })
         .collect();
     out.sort();
     out
@@ -65,7 +67,9 @@ fn exrheader_and_oiiotool_list_exactly_our_channels() {
         .collect();
     listed.sort();
     assert_eq!(listed, expected, "exrheader:\n{text}");
-    for needle in ["compression (type compression): zip", "raytracer/bounces", "raytracer/scene", "chromaticities", "software"] {
+    for needle in
+        ["compression (type compression): zip", "raytracer/bounces", "raytracer/scene", "chromaticities", "software"]
+    {
         assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
     }
 
@@ -121,7 +125,9 @@ fn oiiotool_converts_rgb_to_png_without_complaint() {
     let dir = scratch();
     let exr = render_gem(dir.path(), "[\"direct\"]", false);
     let png = dir.path().join("gem.png");
-    let Some(out) = tool("oiiotool", &[exr.to_str().unwrap(), "--ch", "R,G,B", "-o", png.to_str().unwrap()]) else { return };
+    let Some(out) = tool("oiiotool", &[exr.to_str().unwrap(), "--ch", "R,G,B", "-o", png.to_str().unwrap()]) else {
+        return;
+    };
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success() && stderr.trim().is_empty(), "oiiotool: {stderr}");
     let image = load(&png);

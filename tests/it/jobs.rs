@@ -13,14 +13,17 @@ fn write_job(dir: &Path, body: &str) -> String {
 #[test]
 fn sweep_expands_into_one_job_per_value_with_suffixes() {
     let dir = scratch();
-    let jobs = write_job(dir.path(), "[[job]]\nname = \"s{suffix}\"\nbounces = [0, 1, 2]\nsuffix = [\"a\", \"b\", \"c\"]\nldr = [\"{name}.tga\"]\n");
+    let jobs = write_job(
+        dir.path(),
+        "[[job]]\nname = \"s{suffix}\"\nbounces = [0, 1, 2]\nsuffix = [\"a\", \"b\", \"c\"]\nldr = [\"{name}.tga\"]\n",
+    );
     let out = raytracer(dir.path(), &["check", &jobs]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}");
     for (name, bounces) in [("sa", 0), ("sb", 1), ("sc", 2)] {
         assert!(stdout.contains(&format!("{name}: ")) && stdout.contains(&format!("bounces {bounces} ")), "{stdout}");
     }
-    raytracer_ok(dir.path(), &[ "render", &jobs]);
+    raytracer_ok(dir.path(), &["render", &jobs]);
     let a = std::fs::read(dir.path().join("sa.tga")).unwrap();
     let b = std::fs::read(dir.path().join("sb.tga")).unwrap();
     assert_ne!(a, b, "one bounce of reflection must change the image");
@@ -39,7 +42,10 @@ fn sweep_names_can_use_the_swept_value() {
 #[test]
 fn job_selection_and_overrides_apply() {
     let dir = scratch();
-    let jobs = write_job(dir.path(), "[[job]]\nname = \"one\"\nldr = [\"{name}.tga\"]\n\n[[job]]\nname = \"two\"\nldr = [\"{name}.tga\"]\n");
+    let jobs = write_job(
+        dir.path(),
+        "[[job]]\nname = \"one\"\nldr = [\"{name}.tga\"]\n\n[[job]]\nname = \"two\"\nldr = [\"{name}.tga\"]\n",
+    );
     raytracer_ok(dir.path(), &["render", &jobs, "--job", "two", "--set", "size=[8, 6]", "--set", "specular=blinn"]);
     assert!(!dir.path().join("one.tga").exists());
     let two = load(&dir.path().join("two.tga"));
@@ -79,7 +85,10 @@ fn tonemap_settings_change_the_ldr_but_not_the_exr() {
     raytracer_ok(dir.path(), &["render", &jobs]);
     let (a, b) = (load(&dir.path().join("course.exr")), load(&dir.path().join("filmic.exr")));
     assert_eq!(a.channel("R"), b.channel("R"), "tonemapping must not touch the linear film");
-    assert_ne!(std::fs::read(dir.path().join("course.png")).unwrap(), std::fs::read(dir.path().join("filmic.png")).unwrap());
+    assert_ne!(
+        std::fs::read(dir.path().join("course.png")).unwrap(),
+        std::fs::read(dir.path().join("filmic.png")).unwrap()
+    );
 }
 
 #[test]
@@ -94,7 +103,14 @@ fn info_lists_what_the_scene_holds() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for args in [&["--help"][..], &["render", "--help"], &["check", "--help"], &["info", "--help"], &["bench", "--help"], &["tradeoff", "--help"]] {
+    for args in [
+        &["--help"][..],
+        &["render", "--help"],
+        &["check", "--help"],
+        &["info", "--help"],
+        &["bench", "--help"],
+        &["tradeoff", "--help"],
+    ] {
         let out = raytracer(&root(), args);
         assert!(out.status.success() && !out.stdout.is_empty(), "{args:?}");
     }
@@ -103,7 +119,10 @@ fn every_subcommand_has_help() {
 #[test]
 fn exr_table_sets_compression_and_float() {
     let dir = scratch();
-    let jobs = write_job(dir.path(), "[[job]]\nname = \"c\"\nexr = { path = \"{name}.exr\", compression = \"piz\", float = true }\n");
+    let jobs = write_job(
+        dir.path(),
+        "[[job]]\nname = \"c\"\nexr = { path = \"{name}.exr\", compression = \"piz\", float = true }\n",
+    );
     raytracer_ok(dir.path(), &["render", &jobs]);
     let image = load(&dir.path().join("c.exr"));
     let compression = image.attributes.iter().find(|(k, _)| k == "compression").map(|(_, v)| v.to_lowercase());

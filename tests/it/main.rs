@@ -2,17 +2,17 @@
 
 mod harness;
 
+mod antialias;
 mod atomic;
 mod bad_input;
-mod fuzz_props;
 mod bvh;
 mod course_cli;
 mod course_reference;
 mod determinism;
+mod fuzz_props;
 mod interop;
 mod jobs;
 mod passes;
 mod scene_model;
-mod antialias;
 mod stress;
 mod tradeoff;

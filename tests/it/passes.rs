@@ -60,16 +60,26 @@ fn beauty_is_direct_plus_reflection_plus_transmission_on_every_course_scene() {
                 let sum = direct[i] + reflection[i] + transmission[i];
                 let error = (beauty[i] - sum).abs() / beauty[i].abs().max(1.0);
                 worst = worst.max(error);
-                assert!(error <= 4.0 * f32::EPSILON, "{}: channel {c} pixel {i}: {} vs {sum}", file.display(), beauty[i]);
+                assert!(
+                    error <= 4.0 * f32::EPSILON,
+                    "{}: channel {c} pixel {i}: {} vs {sum}",
+                    file.display(),
+                    beauty[i]
+                );
             }
         }
         assert!(alpha.iter().all(|&a| a == 0.0 || a == 1.0));
         let shadow = image.channel("shadow.Y").unwrap();
         assert!(shadow.iter().all(|&s| (0.0..=1.0).contains(&s)));
-        let (nx, ny, nz) = (image.channel("N.X").unwrap(), image.channel("N.Y").unwrap(), image.channel("N.Z").unwrap());
+        let (nx, ny, nz) =
+            (image.channel("N.X").unwrap(), image.channel("N.Y").unwrap(), image.channel("N.Z").unwrap());
         for i in 0..nx.len() {
             let length = (nx[i] * nx[i] + ny[i] * ny[i] + nz[i] * nz[i]).sqrt();
-            assert!(if alpha[i] == 1.0 { (length - 1.0).abs() < 1e-4 } else { length == 0.0 }, "{}: |N| = {length}", file.display());
+            assert!(
+                if alpha[i] == 1.0 { (length - 1.0).abs() < 1e-4 } else { length == 0.0 },
+                "{}: |N| = {length}",
+                file.display()
+            );
         }
         println!("{}: max relative |beauty − sum| = {worst:e}", file.file_name().unwrap().to_string_lossy());
     }

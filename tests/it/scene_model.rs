@@ -5,7 +5,7 @@ use crate::harness::*;
 use glam::{DVec3, Vec3A};
 use raytracer::aov::PassSet;
 use raytracer::render::render;
-use raytracer::scene::{parse_str, Limits, SceneDesc, Shape};
+use raytracer::scene::{Limits, SceneDesc, Shape, parse_str};
 use raytracer::settings::RenderSettings;
 use raytracer::world::World;
 use std::path::Path;
@@ -18,7 +18,9 @@ fn parse(text: &str) -> Result<SceneDesc, String> {
 }
 
 fn sphere_transform(ops: &str) -> glam::DMat4 {
-    let text = format!("{HEADER}Group {{ numObjects 1 MaterialIndex 0 Transform {{ {ops} Sphere {{ center 0 0 0 radius 1 }} }} }}");
+    let text = format!(
+        "{HEADER}Group {{ numObjects 1 MaterialIndex 0 Transform {{ {ops} Sphere {{ center 0 0 0 radius 1 }} }} }}"
+    );
     let scene = parse(&text).unwrap();
     assert!(matches!(scene.objects[0].shape, Shape::Sphere { .. }));
     scene.objects[0].world_from_object
@@ -60,14 +62,40 @@ fn nested_transforms_compose_parent_first() {
 #[test]
 fn parse_errors_point_at_line_and_column() {
     let cases = [
-        (format!("{HEADER}Group {{\n  numObjects 1\n  MaterialIndex 0\n  Sphere {{ center 0 0 0 radius x }}\n}}"), "t.txt:6:32:", "radius"),
+        (
+            format!("{HEADER}Group {{\n  numObjects 1\n  MaterialIndex 0\n  Sphere {{ center 0 0 0 radius x }}\n}}"),
+            "t.txt:6:32:",
+            "radius",
+        ),
         (format!("{HEADER}Group {{ numObjects 1\n Sphere {{ radius 1 }} }}"), "t.txt:4:2:", "MaterialIndex"),
-        (format!("{HEADER}Group {{ numObjects 2\n MaterialIndex 0 Sphere {{ radius 1 }} }}"), "t.txt:3:20:", "numObjects"),
-        (format!("{HEADER}Group {{ numObjects 1 MaterialIndex 3\n Sphere {{ radius 1 }} }}"), "t.txt:3:36:", "out of range"),
-        (format!("{HEADER}Group {{ numObjects 1 MaterialIndex 0\n Checkerboard {{ }} }}"), "t.txt:4:2:", "not supported"),
-        ("PerspectiveCamera { center 0 0 0 direction 0 0 -1 up 0 0 1 angle 30 }".to_string(), "t.txt:1:51:", "parallel"),
+        (
+            format!("{HEADER}Group {{ numObjects 2\n MaterialIndex 0 Sphere {{ radius 1 }} }}"),
+            "t.txt:3:20:",
+            "numObjects",
+        ),
+        (
+            format!("{HEADER}Group {{ numObjects 1 MaterialIndex 3\n Sphere {{ radius 1 }} }}"),
+            "t.txt:3:36:",
+            "out of range",
+        ),
+        (
+            format!("{HEADER}Group {{ numObjects 1 MaterialIndex 0\n Checkerboard {{ }} }}"),
+            "t.txt:4:2:",
+            "not supported",
+        ),
+        (
+            "PerspectiveCamera { center 0 0 0 direction 0 0 -1 up 0 0 1 angle 30 }".to_string(),
+            "t.txt:1:51:",
+            "parallel",
+        ),
         ("PerspectiveCamera { center 0 0 0 direction 0 0 -1 up 0 1 0 angle 180 }".to_string(), "t.txt:1:60:", "angle"),
-        (format!("{HEADER}Group {{ numObjects 1 MaterialIndex 0\n Transform {{ Scale 1 0 1 Sphere {{ radius 1 }} }} }}"), "t.txt:4:2:", "singular"),
+        (
+            format!(
+                "{HEADER}Group {{ numObjects 1 MaterialIndex 0\n Transform {{ Scale 1 0 1 Sphere {{ radius 1 }} }} }}"
+            ),
+            "t.txt:4:2:",
+            "singular",
+        ),
     ];
     for (text, place, word) in cases {
         let err = parse(&text).unwrap_err();
@@ -115,7 +143,9 @@ fn phong_and_blinn_pixels_match_hand_computation() {
     // Blinn: H = normalize(L + V), N·H = cos 22.5°.
     let blinn = (22.5f64.to_radians()).cos().powi(10);
     let light = [1.0, 0.5, 0.25];
-    for (model, spec) in [(raytracer::settings::SpecularModel::Phong, phong), (raytracer::settings::SpecularModel::Blinn, blinn)] {
+    for (model, spec) in
+        [(raytracer::settings::SpecularModel::Phong, phong), (raytracer::settings::SpecularModel::Blinn, blinn)]
+    {
         let settings = RenderSettings { specular: model, ..RenderSettings::default() };
         let (film, _) = render(&world, &settings, 1, 1, PassSet::BEAUTY, &|_| {});
         let px = &film.plane(raytracer::aov::Aov::Beauty).unwrap().data;
