@@ -111,14 +111,8 @@ fn render_direct(
             // The camera's y runs bottom to top.
             let y = height - 1 - (band.first_row + r);
             for x in 0..width {
-                let raw = integrator.sample((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32);
-                counts.0 += raw.rays as u64;
-                let sample = if film::is_finite(&raw) {
-                    raw
-                } else {
-                    counts.1 += 1;
-                    film::sanitised(&raw)
-                };
+                let sample =
+                    traced(integrator, (x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32, &mut counts);
                 band.store((r * width + x) as usize, &sample);
             }
         }
@@ -127,6 +121,20 @@ fn render_direct(
         progress(band.rows as u64);
     });
     (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
+}
+
+/// The camera sample at image point `(u, v)`, with non-finite values set to 0; `counts`
+/// gathers its rays and whether it had to be sanitised.
+#[inline]
+fn traced(integrator: &Integrator<'_>, u: f32, v: f32, counts: &mut (u64, u64)) -> Sample {
+    let raw = integrator.sample(u, v);
+    counts.0 += raw.rays as u64;
+    if film::is_finite(&raw) {
+        raw
+    } else {
+        counts.1 += 1;
+        film::sanitised(&raw)
+    }
 }
 
 /// Traces and splats every sample of pixel `(x, row)` (row 0 at the top); `counts`
@@ -144,14 +152,7 @@ fn pixel(
     let y = height - 1 - row;
     let (mut nearest, mut nearest_d2, mut own_weight) = (Sample::default(), f32::INFINITY, 0.0);
     for (sx, sy) in PixelSamples::new(settings.sampler, settings.samples, x, y) {
-        let raw = integrator.sample((x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32);
-        counts.0 += raw.rays as u64;
-        let sample = if film::is_finite(&raw) {
-            raw
-        } else {
-            counts.1 += 1;
-            film::sanitised(&raw)
-        };
+        let sample = traced(integrator, (x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32, counts);
         // Film coordinates: x to the right, y down from the top of the image.
         let (fx, fy) = (x as f32 + sx, row as f32 + (1.0 - sy));
         own_weight += splats.add(&settings.filter, fx, fy, &sample, (x, row));
