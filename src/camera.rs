@@ -1,4 +1,4 @@
-//! Cameras: image points in [0,1]² (0,0 bottom-left) to rays, camera-relative.
+//! Cameras: image points in `[0, 1]²` (0,0 bottom-left) to rays, camera-relative.
 //!
 //! The render world is rebuilt around the camera (its centre is the origin), so rays
 //! start at or near 0 and f32 keeps its digits however far the scene is from the

@@ -21,7 +21,7 @@ use std::path::PathBuf;
 /// [-uniform_samples N | -random_samples N | -jittered_samples N]
 /// [-box_filter R | -tent_filter R | -gaussian_filter SIGMA]
 #[derive(Debug, Parser)]
-#[command(name = "raytracer", version, about, long_about = None)]
+#[command(name = "raytracer", version)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]

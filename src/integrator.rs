@@ -108,7 +108,7 @@ impl<'a> Integrator<'a> {
         Integrator { world, settings, passes }
     }
 
-    /// The camera ray for image point `(x, y)` in [0,1]², with every pass.
+    /// The camera ray for image point `(x, y)` in `[0, 1]²`, with every pass.
     pub fn sample(&self, x: f32, y: f32) -> Sample {
         let (ray, t_min) = self.world.camera.generate(x, y);
         let mut rays = 1;

@@ -1,7 +1,7 @@
 //! Acceleration: 4-wide bounding volume hierarchies over the bounded primitives.
 //!
-//! A binned-SAH binary build ([`build`], parallel for large inputs) is collapsed into
-//! 4-wide nodes whose child boxes are tested at once ([`bvh4`]). Triangles live in
+//! A binned-SAH binary build (`build`, parallel for large inputs) is collapsed into
+//! 4-wide nodes whose child boxes are tested at once (`bvh4`). Triangles live in
 //! blocks of four in BVH order and are tested four at a time by the watertight test
 //! ([`Triangles`]); spheres get their own, usually tiny, tree ([`Shapes`]). Small sets
 //! skip the tree altogether. Traversal allocates nothing and takes no lock.

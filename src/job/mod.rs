@@ -1,6 +1,6 @@
 //! Render jobs: what to render and where to put it, and the code that runs one.
 //!
-//! A [`Job`] is the resolved, checked form: the TOML loader ([`file`]) and the course
+//! A [`Job`] is the resolved, checked form: the TOML loader ([`mod@file`]) and the course
 //! command line ([`crate::cli`]) both produce it, so both render the same way.
 
 pub mod file;

@@ -3,7 +3,7 @@
 //! [`parse_file`] reads a course `.txt` scene (and the OBJ meshes it names) into a
 //! [`SceneDesc`]: geometry in f64 world units with each object's `world_from_object`
 //! transform, materials, lights, camera and background. Nothing here knows about
-//! rendering; [`crate::render_scene`] builds the f32, camera-relative form from it.
+//! rendering; [`crate::world::World::build`] builds the f32, camera-relative form from it.
 //!
 //! ```text
 //! PerspectiveCamera { center 0 0 10 direction 0 0 -1 up 0 1 0 angle 30 }
