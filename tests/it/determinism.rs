@@ -49,7 +49,7 @@ fn transparent_spheres_are_the_same_for_any_thread_count() {
 }
 
 #[test]
-fn the_binary_writes_the_same_exr_for_1_and_2_threads() {
+fn the_binary_writes_the_same_exr_bytes_for_any_thread_count_and_run() {
     let dir = scratch();
     let jobs = dir.path().join("jobs.toml");
     let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
@@ -62,15 +62,15 @@ fn the_binary_writes_the_same_exr_for_1_and_2_threads() {
     )
     .unwrap();
     let mut bytes = Vec::new();
-    for threads in ["1", "2"] {
-        let out = dir.path().join(threads);
+    for threads in ["1", "2", "2"] {
+        let out = dir.path().join(format!("{threads}-{}", bytes.len()));
         raytracer_ok(dir.path(), &["render", "jobs.toml", "--threads", threads, "--out-dir", out.to_str().unwrap()]);
-        bytes.push(load(&out.join("gem.exr")));
+        bytes.push(std::fs::read(out.join("gem.exr")).unwrap());
     }
-    assert_eq!(bytes[0].channels.len(), bytes[1].channels.len());
-    for (a, b) in bytes[0].channels.iter().zip(&bytes[1].channels) {
-        assert!(a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits()), "channel {}", a.name);
-    }
+    // The whole file, header included: custom attributes must not come out in a
+    // different order from one process to the next (regression: they did, from the
+    // `exr` crate's HashMap).
+    assert!(bytes[0] == bytes[1] && bytes[1] == bytes[2], "the EXR bytes differ between runs");
 }
 
 /// The default path writes each centre sample straight into the film; it must give

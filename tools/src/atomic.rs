@@ -36,7 +36,9 @@ where
     F: FnOnce(&mut BufWriter<File>) -> Result<(), E>,
     E: std::fmt::Display,
 {
-    let file = OpenOptions::new().write(true).create_new(true).open(temp).map_err(|e| Error::write(path, e))?;
+    // Readable too, so a writer may patch what it wrote (the EXR header order).
+    let file =
+        OpenOptions::new().read(true).write(true).create_new(true).open(temp).map_err(|e| Error::write(path, e))?;
     let mut writer = BufWriter::new(file);
     write(&mut writer).map_err(|e| Error::write(path, e))?;
     writer.flush().map_err(|e| Error::write(path, e))?;

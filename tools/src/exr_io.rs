@@ -4,6 +4,7 @@
 //! files break viewers and FLIP) with ZIP, 16-scanline blocks and increasing
 //! line order, the encoding every reader we test against accepts.
 
+use std::io::Write as _;
 use std::path::Path;
 
 use exr::meta::MetaData;
@@ -179,7 +180,11 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
         })
         .collect();
     let file = exr::image::Image::from_layers(attributes, layers);
-    atomic_write(path, |out| file.write().to_buffered(out))
+    atomic_write(path, |out| -> Result<(), String> {
+        file.write().to_buffered(&mut *out).map_err(|e| e.to_string())?;
+        out.flush().map_err(|e| e.to_string())?;
+        sort_header_attributes(out.get_mut()).map_err(|e| e.to_string())
+    })
 }
 
 /// A channel without the `pLinear` hint: the `exr` crate guesses it from the name and
@@ -187,6 +192,45 @@ pub fn write_exr(path: &Path, image: &Image, options: &ExrOptions) -> Result<(),
 /// one rule for every channel keeps readers from treating layers differently.
 fn linear_channel(name: &str, samples: FlatSamples) -> AnyChannel<FlatSamples> {
     AnyChannel { quantize_linearly: false, ..AnyChannel::new(name, samples) }
+}
+
+/// Rewrites each header's attributes in name order, in place. The `exr` crate keeps
+/// custom attributes in a `HashMap` and writes them in its per-process random order,
+/// so the same image would give different bytes on every run; sorting makes the file
+/// a function of its content. The headers keep their length, so the chunk offsets
+/// after them stay valid.
+fn sort_header_attributes(file: &mut std::fs::File) -> std::io::Result<()> {
+    use std::io::{Read, Seek, SeekFrom, Write};
+    let bad = || std::io::Error::other("malformed EXR header");
+    file.seek(SeekFrom::Start(0))?;
+    let mut head = Vec::new();
+    // Headers are small; a MiB bounds the read for any file we write.
+    Read::by_ref(file).take(1 << 20).read_to_end(&mut head)?;
+    let version = head.get(4..8).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).ok_or_else(bad)?;
+    let multi_part = version & 0x1000 != 0;
+    let mut sorted = head.clone();
+    let mut pos = 8;
+    loop {
+        let start = pos;
+        let mut attributes: Vec<&[u8]> = Vec::new();
+        while *head.get(pos).ok_or_else(bad)? != 0 {
+            let name_end = pos + head[pos..].iter().position(|&b| b == 0).ok_or_else(bad)?;
+            let type_end = name_end + 1 + head[name_end + 1..].iter().position(|&b| b == 0).ok_or_else(bad)?;
+            let size = head.get(type_end + 1..type_end + 5).ok_or_else(bad)?;
+            let size = i32::from_le_bytes([size[0], size[1], size[2], size[3]]);
+            let end = type_end + 5 + usize::try_from(size).map_err(|_| bad())?;
+            attributes.push(head.get(pos..end).ok_or_else(bad)?);
+            pos = end;
+        }
+        attributes.sort();
+        sorted[start..pos].copy_from_slice(&attributes.concat());
+        pos += 1;
+        if !multi_part || head.get(pos) == Some(&0) {
+            break;
+        }
+    }
+    file.seek(SeekFrom::Start(0))?;
+    file.write_all(&sorted[..pos])
 }
 
 /// The encoding of every file we write.
