@@ -95,6 +95,34 @@ pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
     d - 2.0 * d.dot(n) * n
 }
 
+/// Per light and recursion depth, the triangle block that blocked the last shadow ray:
+/// neighbouring pixels' shadow rays usually meet the same occluder, so it is tried
+/// before the BVH. One per worker, reused across its pixels.
+#[derive(Debug, Clone, Default)]
+pub struct OccluderHints {
+    blocks: Vec<u32>,
+}
+
+/// Depths with hints of their own; deeper bounces share the last.
+const HINT_DEPTHS: usize = 4;
+
+impl OccluderHints {
+    #[inline]
+    fn slot(&mut self, light: usize, depth: u32) -> &mut u32 {
+        let i = light * HINT_DEPTHS + (depth as usize).min(HINT_DEPTHS - 1);
+        if i >= self.blocks.len() {
+            self.blocks.resize(i + 1, u32::MAX);
+        }
+        &mut self.blocks[i]
+    }
+}
+
+/// What one camera sample's recursion carries: its ray count and the worker's hints.
+struct Tally<'h> {
+    rays: u32,
+    hints: &'h mut OccluderHints,
+}
+
 /// Traces rays through a [`World`] under [`RenderSettings`].
 pub struct Integrator<'a> {
     world: &'a World,
@@ -110,10 +138,16 @@ impl<'a> Integrator<'a> {
 
     /// The camera ray for image point `(x, y)` in `[0, 1]²`, with every pass.
     pub fn sample(&self, x: f32, y: f32) -> Sample {
+        self.sample_with(x, y, &mut OccluderHints::default())
+    }
+
+    /// [`Integrator::sample`] with the occluder hints a worker keeps from pixel to pixel
+    /// (they only save work: the sample is the same with any hints).
+    pub fn sample_with(&self, x: f32, y: f32, hints: &mut OccluderHints) -> Sample {
         let (ray, t_min) = self.world.camera.generate(x, y);
-        let mut rays = 1;
+        let mut rays = Tally { rays: 1, hints };
         let Some(hit) = self.world.intersect(&ray, t_min, f32::INFINITY) else {
-            return Sample { beauty: self.world.background, depth: DEPTH_BACKGROUND, rays, ..Sample::default() };
+            return Sample { beauty: self.world.background, depth: DEPTH_BACKGROUND, rays: 1, ..Sample::default() };
         };
         let shaded = self.shade(&ray, &hit, 0, 1.0, &mut rays);
         let material = &self.world.materials[hit.material as usize];
@@ -129,20 +163,20 @@ impl<'a> Integrator<'a> {
             shadow: shaded.shadow,
             normal: shaded.normal,
             depth: hit.t,
-            rays,
+            rays: rays.rays,
         }
     }
 
     /// The colour seen along a secondary ray.
-    fn radiance(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut u32) -> Vec3A {
-        *rays += 1;
+    fn radiance(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut Tally<'_>) -> Vec3A {
+        rays.rays += 1;
         match self.world.intersect(ray, 0.0, f32::INFINITY) {
             Some(hit) => self.shade(ray, &hit, depth, weight, rays).total(),
             None => self.world.background,
         }
     }
 
-    fn shade(&self, ray: &Ray, hit: &SurfaceHit, depth: u32, weight: f32, rays: &mut u32) -> Shaded {
+    fn shade(&self, ray: &Ray, hit: &SurfaceHit, depth: u32, weight: f32, rays: &mut Tally<'_>) -> Shaded {
         let s = &self.settings;
         let m = &self.world.materials[hit.material as usize];
         let (kd, ks): (Vec3A, Vec3A) = (m.diffuse.into(), m.specular.into());
@@ -153,7 +187,7 @@ impl<'a> Integrator<'a> {
         let mut out = Shaded { ambient: kd * self.world.ambient, normal: n, ..Shaded::default() };
         let (mut facing_weight, mut visible_weight) = (0.0f32, 0.0f32);
         let has_specular = ks != Vec3A::ZERO;
-        for light in &self.world.lights {
+        for (light_index, light) in self.world.lights.iter().enumerate() {
             let Some(inc) = light.illuminate(hit.point) else { continue };
             let l = inc.to_light;
             let n_dot_l = n.dot(l);
@@ -163,9 +197,10 @@ impl<'a> Integrator<'a> {
             let light_weight = if primary { luminance(inc.color) * n_dot_l } else { 0.0 };
             facing_weight += light_weight;
             if s.shadows {
-                *rays += 1;
+                rays.rays += 1;
                 let shadow_ray = spawn_ray(hit.point, hit.normal, l);
-                if self.world.occluded(&shadow_ray, 0.0, inc.distance) {
+                let hint = rays.hints.slot(light_index, depth);
+                if self.world.occluded_hinted(&shadow_ray, 0.0, inc.distance, hint) {
                     continue;
                 }
             }

@@ -10,7 +10,7 @@
 use crate::aov::PassSet;
 use crate::film::{self, Film, Splats};
 use crate::filter::Filter;
-use crate::integrator::{Integrator, Sample};
+use crate::integrator::{Integrator, OccluderHints, Sample};
 use crate::sampler::{PixelSamples, SamplerKind};
 use crate::settings::RenderSettings;
 use crate::world::World;
@@ -69,14 +69,14 @@ pub fn render_splatted(
         .map(|first| {
             let rows = band_rows.min(height - first);
             let mut splats = Splats::new(width, height, passes, first, rows, halo);
-            let mut counts = (0u64, 0u64);
+            let mut tally = BandTally::default();
             for row in first..first + rows {
                 for x in 0..width {
-                    pixel(&integrator, settings, (width, height), (x, row), &mut splats, &mut counts);
+                    pixel(&integrator, settings, (width, height), (x, row), &mut splats, &mut tally);
                 }
             }
-            rays.fetch_add(counts.0, Ordering::Relaxed);
-            non_finite.fetch_add(counts.1, Ordering::Relaxed);
+            rays.fetch_add(tally.rays, Ordering::Relaxed);
+            non_finite.fetch_add(tally.non_finite, Ordering::Relaxed);
             progress(rows as u64);
             splats
         })
@@ -106,18 +106,18 @@ fn render_direct(
     let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
     let mut film = Film::new(width, height, passes);
     film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
-        let mut counts = (0u64, 0u64);
+        let mut tally = BandTally::default();
         for r in 0..band.rows {
             // The camera's y runs bottom to top.
             let y = height - 1 - (band.first_row + r);
             for x in 0..width {
                 let sample =
-                    traced(integrator, (x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32, &mut counts);
+                    traced(integrator, (x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32, &mut tally);
                 band.store((r * width + x) as usize, &sample);
             }
         }
-        rays.fetch_add(counts.0, Ordering::Relaxed);
-        non_finite.fetch_add(counts.1, Ordering::Relaxed);
+        rays.fetch_add(tally.rays, Ordering::Relaxed);
+        non_finite.fetch_add(tally.non_finite, Ordering::Relaxed);
         progress(band.rows as u64);
     });
     (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
@@ -126,18 +126,27 @@ fn render_direct(
 /// The camera sample at image point `(u, v)`, with non-finite values set to 0; `counts`
 /// gathers its rays and whether it had to be sanitised.
 #[inline]
-fn traced(integrator: &Integrator<'_>, u: f32, v: f32, counts: &mut (u64, u64)) -> Sample {
-    let raw = integrator.sample(u, v);
-    counts.0 += raw.rays as u64;
+fn traced(integrator: &Integrator<'_>, u: f32, v: f32, tally: &mut BandTally) -> Sample {
+    let raw = integrator.sample_with(u, v, &mut tally.hints);
+    tally.rays += raw.rays as u64;
     if film::is_finite(&raw) {
         raw
     } else {
-        counts.1 += 1;
+        tally.non_finite += 1;
         film::sanitised(&raw)
     }
 }
 
-/// Traces and splats every sample of pixel `(x, row)` (row 0 at the top); `counts`
+/// What a worker keeps while it fills one band: counts for the stats, and the shadow
+/// occluder hints that carry from pixel to pixel.
+#[derive(Default)]
+struct BandTally {
+    rays: u64,
+    non_finite: u64,
+    hints: OccluderHints,
+}
+
+/// Traces and splats every sample of pixel `(x, row)` (row 0 at the top); `tally`
 /// gathers rays and non-finite samples.
 #[inline]
 fn pixel(
@@ -146,13 +155,13 @@ fn pixel(
     (width, height): (u32, u32),
     (x, row): (u32, u32),
     splats: &mut Splats,
-    counts: &mut (u64, u64),
+    tally: &mut BandTally,
 ) {
     // The camera's y runs bottom to top.
     let y = height - 1 - row;
     let (mut nearest, mut nearest_d2, mut own_weight) = (Sample::default(), f32::INFINITY, 0.0);
     for (sx, sy) in PixelSamples::new(settings.sampler, settings.samples, x, y) {
-        let sample = traced(integrator, (x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32, counts);
+        let sample = traced(integrator, (x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32, tally);
         // Film coordinates: x to the right, y down from the top of the image.
         let (fx, fy) = (x as f32 + sx, row as f32 + (1.0 - sy));
         own_weight += splats.add(&settings.filter, fx, fy, &sample, (x, row));

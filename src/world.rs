@@ -190,6 +190,16 @@ impl World {
             || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
             || (!self.triangles.is_empty() && self.triangles.occluded(ray, t_min, t_max))
     }
+
+    /// [`World::occluded`] with a per-light hint of the triangle block that blocked the
+    /// previous shadow ray (see [`Triangles::occluded_hinted`]); same answer, fewer tests
+    /// for coherent rays.
+    #[inline]
+    pub fn occluded_hinted(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32) -> bool {
+        (!self.triangles.is_empty() && self.triangles.occluded_hinted(ray, t_min, t_max, hint))
+            || self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
+            || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
+    }
 }
 
 /// Bakes every object's transform (camera-relative) into world-space primitives.

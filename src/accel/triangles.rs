@@ -118,9 +118,34 @@ impl Triangles {
     /// True if any triangle lies on the ray in `(t_min, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        let mut leaves = Any { blocks: &self.blocks, pre: RayPre4::new(ray), t_min, t_max };
+        let mut leaves = Any { blocks: &self.blocks, pre: RayPre4::new(ray), t_min, t_max, found: None };
+        self.any(ray, &mut leaves)
+    }
+
+    /// [`Triangles::occluded`], trying first the block in `hint` (the one that blocked
+    /// this light's previous shadow ray, which neighbouring pixels usually share) and
+    /// leaving there the block that blocks this ray. The answer is the same with any
+    /// hint — a yes from one block is a yes — so images do not depend on it.
+    #[inline]
+    pub fn occluded_hinted(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32) -> bool {
+        let pre = RayPre4::new(ray);
+        if let Some(block) = self.blocks.get(*hint as usize)
+            && block.intersect(&pre, t_min).below(t_max) != 0
+        {
+            return true;
+        }
+        let mut leaves = Any { blocks: &self.blocks, pre, t_min, t_max, found: None };
+        let blocked = self.any(ray, &mut leaves);
+        if let Some(block) = leaves.found {
+            *hint = block;
+        }
+        blocked
+    }
+
+    #[inline(always)]
+    fn any(&self, ray: &Ray, leaves: &mut Any<'_>) -> bool {
         match &self.bvh {
-            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, &mut leaves),
+            Some(bvh) => bvh.any(&BoxRay::new(ray, leaves.t_min), leaves.t_max, leaves),
             None => leaves.test(0, self.blocks.len() as u32),
         }
     }
@@ -166,13 +191,17 @@ struct Any<'a> {
     pre: RayPre4,
     t_min: f32,
     t_max: f32,
+    /// The block that blocked the ray, once one has.
+    found: Option<u32>,
 }
 
 impl AnyLeaves for Any<'_> {
     #[inline(always)]
     fn test(&mut self, first: u32, count: u32) -> bool {
         let blocks = self.blocks.get(first as usize..(first + count) as usize).unwrap_or_default();
-        blocks.iter().any(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0)
+        let hit = blocks.iter().position(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0);
+        self.found = hit.map(|i| first + i as u32);
+        hit.is_some()
     }
 }
 
