@@ -3,8 +3,6 @@
 
 use std::ffi::OsStr;
 
-use imgtool::SampleType::{F16, F32};
-
 use crate::harness::*;
 
 /// Writes `a.png` (gradient) and `b.png` (same, pixel (1, 1) R raised by
@@ -156,16 +154,7 @@ fn exact8_passes_a_float_copy_of_an_8bit_image() {
 #[test]
 fn layer_and_channel_selection_on_exr() {
     let dir = scratch("layers");
-    let chans = [
-        ("R", F16),
-        ("G", F16),
-        ("B", F16),
-        ("direct.R", F16),
-        ("direct.G", F16),
-        ("direct.B", F16),
-        ("shadow.Y", F16),
-        ("N.X", F32),
-    ];
+    let chans = &LAYERED[..8];
     let reference = make_image(3, 2, &chans, |c, i| (c * 6 + i) as f32 * 0.125);
     // The test differs only in the beauty's R.
     let test = make_image(3, 2, &chans, |c, i| (c * 6 + i) as f32 * 0.125 + if c == 0 { 0.5 } else { 0.0 });

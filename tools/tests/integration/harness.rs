@@ -62,6 +62,21 @@ pub fn gradient_rgb8(width: usize, height: usize) -> Vec<u8> {
     rgb
 }
 
+/// The channels of a renderer-style multilayer EXR: beauty, a colour layer, a mask and
+/// float normals.
+pub const LAYERED: [(&str, SampleType); 10] = [
+    ("R", SampleType::F16),
+    ("G", SampleType::F16),
+    ("B", SampleType::F16),
+    ("direct.R", SampleType::F16),
+    ("direct.G", SampleType::F16),
+    ("direct.B", SampleType::F16),
+    ("shadow.Y", SampleType::F16),
+    ("N.X", SampleType::F32),
+    ("N.Y", SampleType::F32),
+    ("N.Z", SampleType::F32),
+];
+
 /// An image with the given channels, each filled by `f(channel, pixel)`.
 pub fn make_image(
     width: usize,

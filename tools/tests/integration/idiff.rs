@@ -158,18 +158,7 @@ fn metrics_equal_idiffs_printed_figures() {
 
 /// Writes a multilayer single-part EXR pair and returns their paths.
 fn layered_pair(dir: &Path) -> (PathBuf, PathBuf) {
-    let chans = [
-        ("R", F16),
-        ("G", F16),
-        ("B", F16),
-        ("direct.R", F16),
-        ("direct.G", F16),
-        ("direct.B", F16),
-        ("shadow.Y", F16),
-        ("N.X", F32),
-        ("N.Y", F32),
-        ("N.Z", F32),
-    ];
+    let chans = LAYERED;
     let image = |seed: u64, jitter: f32| {
         let mut n = Noise::new(seed);
         let mut j = Noise::new(seed + 1);

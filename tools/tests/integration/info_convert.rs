@@ -2,23 +2,12 @@
 
 use std::path::Path;
 
-use imgtool::SampleType::{F16, F32};
+use imgtool::SampleType::F32;
 
 use crate::harness::*;
 
 fn layered_exr(path: &Path) {
-    let chans = [
-        ("R", F16),
-        ("G", F16),
-        ("B", F16),
-        ("direct.R", F16),
-        ("direct.G", F16),
-        ("direct.B", F16),
-        ("shadow.Y", F16),
-        ("N.X", F32),
-        ("N.Y", F32),
-        ("N.Z", F32),
-    ];
+    let chans = LAYERED;
     let mut image = make_image(4, 2, &chans, |c, i| match c {
         7..=9 => i as f32 / 4.0 - 1.0,
         _ => (c + i) as f32 / 10.0,
