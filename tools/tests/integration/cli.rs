@@ -155,9 +155,9 @@ fn exact8_passes_a_float_copy_of_an_8bit_image() {
 fn layer_and_channel_selection_on_exr() {
     let dir = scratch("layers");
     let chans = &LAYERED[..8];
-    let reference = make_image(3, 2, &chans, |c, i| (c * 6 + i) as f32 * 0.125);
+    let reference = make_image(3, 2, chans, |c, i| (c * 6 + i) as f32 * 0.125);
     // The test differs only in the beauty's R.
-    let test = make_image(3, 2, &chans, |c, i| (c * 6 + i) as f32 * 0.125 + if c == 0 { 0.5 } else { 0.0 });
+    let test = make_image(3, 2, chans, |c, i| (c * 6 + i) as f32 * 0.125 + if c == 0 { 0.5 } else { 0.0 });
     let (r, t) = (dir.join("r.exr"), dir.join("t.exr"));
     write_exr(&r, &reference);
     write_exr(&t, &test);
