@@ -4,20 +4,9 @@
 //! token-level mutations of course scenes, and random valid scenes that must render
 //! without a NaN or an Inf in any pass.
 
-use crate::harness::repo;
+use crate::harness::{course_scenes, repo};
 use proptest::prelude::*;
 use raytracer::scene::harness;
-use std::path::PathBuf;
-
-fn course_scenes() -> Vec<PathBuf> {
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(repo("scenes/course"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    scenes.sort();
-    scenes
-}
 
 fn config() -> ProptestConfig {
     ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() }

@@ -13,6 +13,18 @@ pub fn repo(path: &str) -> PathBuf {
     root().join(path)
 }
 
+/// The course's scene files (`scenes/course/*.txt`), sorted, without the symlink that
+/// gives one of them the seed's spelling.
+pub fn course_scenes() -> Vec<PathBuf> {
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir(repo("scenes/course"))
+        .expect("scenes/course")
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "txt") && !p.is_symlink())
+        .collect();
+    scenes.sort();
+    scenes
+}
+
 /// A fresh temporary folder, removed when dropped.
 pub fn scratch() -> tempfile::TempDir {
     tempfile::Builder::new().prefix("raytracer-test-").tempdir().expect("temporary folder")

@@ -12,12 +12,7 @@ fn all_scenes_job(dir: &Path) -> std::path::PathBuf {
         "[defaults]\nsize = [48, 36]\nshadows = true\nbounces = 4\nshade_back = true\npasses = \"all\"\n\
          exr = { path = \"{name}.exr\", float = true }\n",
     );
-    let mut scenes: Vec<_> = std::fs::read_dir(repo("scenes/course"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt") && !p.is_symlink())
-        .collect();
-    scenes.sort();
+    let scenes = course_scenes();
     for scene in scenes {
         let name = scene.file_stem().unwrap().to_string_lossy().replace('.', "_");
         text.push_str(&format!("\n[[job]]\nname = \"{name}\"\nscene = {:?}\n", scene.to_str().unwrap()));

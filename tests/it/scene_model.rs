@@ -106,12 +106,7 @@ fn parse_errors_point_at_line_and_column() {
 /// Assignment 1–4 scenes all parse and render without a NaN, at a small size.
 #[test]
 fn every_course_scene_parses_and_renders() {
-    let mut scenes: Vec<_> = std::fs::read_dir(repo("scenes/course"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    scenes.sort();
+    let scenes = course_scenes();
     assert!(scenes.len() >= 49, "found {} scenes", scenes.len());
     let settings = RenderSettings { shadows: true, bounces: 3, shade_back: true, ..RenderSettings::default() };
     for path in scenes {

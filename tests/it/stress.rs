@@ -295,12 +295,7 @@ fn no_shadow_acne_on_any_course_scene_at_800() {
             None => deepest.push((job.scene.clone(), job.settings)),
         }
     }
-    let mut scenes: Vec<_> = std::fs::read_dir(repo("scenes/course"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    scenes.sort();
+    let scenes = course_scenes();
     for scene in scenes {
         let name = scene.file_name().unwrap().to_string_lossy().into_owned();
         let settings = deepest
