@@ -14,7 +14,7 @@ use std::time::Duration;
 
 fn jobs(file: &str) -> Vec<(Job, World)> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
-    let jobs = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let jobs = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}")).jobs;
     jobs.into_iter()
         .map(|job| {
             let (_, world) = job.load().unwrap_or_else(|e| panic!("{e}"));

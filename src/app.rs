@@ -84,11 +84,13 @@ fn render_file(
     {
         eprintln!("warning: --threads {n}: {e}");
     }
-    let prepared = file::out_dir(path, options).and_then(|dir| match dir {
-        Some(dir) => std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e)),
-        None => Ok(()),
+    let prepared = file::load(path, options).and_then(|file| {
+        if let Some(dir) = &file.out_dir {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+        select(file.jobs, only)
     });
-    let jobs = match prepared.and_then(|()| file::load(path, options)).and_then(|jobs| select(jobs, only)) {
+    let jobs = match prepared {
         Ok(jobs) => jobs,
         Err(e) => {
             eprintln!("error: {e}");
@@ -123,8 +125,9 @@ fn render_file(
 fn check(path: &Path) -> Result<(), Error> {
     let mut out = String::new();
     let options = LoadOptions::default();
-    let jobs = file::load(path, &options)?;
-    let created = file::out_dir(path, &options)?.filter(|dir| !dir.exists());
+    let file = file::load(path, &options)?;
+    let created = file.out_dir.filter(|dir| !dir.exists());
+    let jobs = file.jobs;
     let mut failed = 0;
     for job in &jobs {
         match check_job(job, created.as_deref()) {

@@ -363,15 +363,14 @@ fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
     Error::Job { path: path.to_path_buf(), message: format!("{}{}", place.unwrap_or_default(), e.message().trim()) }
 }
 
-/// The output folder a job file names (or `--out-dir`), to create before rendering.
-pub fn out_dir(path: &Path, options: &LoadOptions) -> Result<Option<PathBuf>> {
-    if let Some(dir) = &options.out_dir {
-        return Ok(Some(tidy(dir)));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let raw: RawFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    Ok(raw.out_dir.map(|d| tidy(&base.join(d))))
+/// The jobs of a job file, and the output folder it names (or `--out-dir`), which a
+/// render creates before writing.
+#[derive(Debug, Clone)]
+pub struct JobFile {
+    /// The jobs, sweeps expanded, in file order.
+    pub jobs: Vec<Job>,
+    /// `out_dir` resolved against the job file, or `--out-dir`; `None` when neither is set.
+    pub out_dir: Option<PathBuf>,
 }
 
 /// `a/b/../c` → `a/c`, lexically, so messages and headers name paths as a person would.
@@ -391,13 +390,13 @@ fn tidy(path: &Path) -> PathBuf {
 }
 
 /// Reads a job file into its jobs.
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Vec<Job>> {
+pub fn load(path: &Path, options: &LoadOptions) -> Result<JobFile> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     load_str(path, &text, options)
 }
 
 /// Parses job-file text as if read from `path` (touches no file; the fuzz target's entry).
-pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<Vec<Job>> {
+pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<JobFile> {
     let raw: RawFile = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
     let mut overrides = RawJob::default();
     for item in &options.overrides {
@@ -410,11 +409,12 @@ pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<Vec<Jo
         overrides = overrides.merged(&one);
     }
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let out_base = match (&options.out_dir, &raw.out_dir) {
-        (Some(dir), _) => tidy(dir),
-        (None, Some(dir)) => base.join(dir),
-        (None, None) => base.clone(),
+    let out_dir = match (&options.out_dir, &raw.out_dir) {
+        (Some(dir), _) => Some(tidy(dir)),
+        (None, Some(dir)) => Some(tidy(&base.join(dir))),
+        (None, None) => None,
     };
+    let out_base = out_dir.clone().unwrap_or_else(|| base.clone());
     let mut jobs = Vec::new();
     if raw.job.is_empty() {
         return Err(Error::Job { path: path.to_path_buf(), message: "the file has no [[job]] entries".into() });
@@ -428,7 +428,7 @@ pub fn load_str(path: &Path, text: &str, options: &LoadOptions) -> Result<Vec<Jo
         jobs.extend(expand(&merged, &base, &out_base).map_err(fail)?);
     }
     check_outputs(path, &jobs)?;
-    Ok(jobs)
+    Ok(JobFile { jobs, out_dir })
 }
 
 /// Refuses two jobs writing one file, and outputs that would overwrite an input.

@@ -63,8 +63,8 @@ pub fn jobs(data: &[u8]) -> Result<(), String> {
     let text = String::from_utf8_lossy(data);
     let path = Path::new("fuzz-jobs.toml");
     match load_str(path, &text, &LoadOptions::default()) {
-        Ok(jobs) => {
-            for job in &jobs {
+        Ok(file) => {
+            for job in &file.jobs {
                 if job.width == 0 || job.height == 0 || job.outputs().is_empty() {
                     return Err(format!("job '{}' was accepted without pixels or outputs", job.name));
                 }

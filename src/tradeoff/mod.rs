@@ -169,7 +169,7 @@ pub fn run(args: TradeoffArgs) -> Result<()> {
                 .ok_or_else(|| Error::Settings(format!("--reference {p}: expected KEY=VALUE")))
         })
         .collect::<Result<_>>()?;
-    let jobs = select(file::load(&args.jobs, &LoadOptions::default())?, &args.only)?;
+    let jobs = select(file::load(&args.jobs, &LoadOptions::default())?.jobs, &args.only)?;
     std::fs::create_dir_all(&args.out_dir).map_err(|e| Error::io(&args.out_dir, e))?;
     let mut all = Vec::new();
     for job in &jobs {
