@@ -197,6 +197,10 @@ impl<'a> Integrator<'a> {
             let light_weight = if primary { luminance(inc.color) * n_dot_l } else { 0.0 };
             facing_weight += light_weight;
             if s.shadows {
+                // Into a closed surface's volume: blocked by the surface itself.
+                if hit.enters_enclosure(l) {
+                    continue;
+                }
                 rays.rays += 1;
                 let shadow_ray = spawn_ray(hit.point, hit.normal, l);
                 let hint = rays.hints.slot(light_index, depth);

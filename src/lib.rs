@@ -16,6 +16,7 @@ pub mod app;
 pub mod bench;
 pub mod camera;
 pub mod cli;
+pub mod enclosure;
 pub mod error;
 pub mod film;
 pub mod filter;

@@ -6,6 +6,7 @@
 
 use crate::accel::{Shape, Shapes, Triangles};
 use crate::camera::Camera;
+use crate::enclosure;
 use crate::error::{Error, Result};
 use crate::geometry::{Aabb, InstancedSphere, Plane, Ray, Sphere, Triangle};
 use crate::light::Light;
@@ -23,6 +24,28 @@ pub struct SurfaceHit {
     pub normal: Vec3A,
     /// Index into [`World::materials`].
     pub material: u32,
+    /// +1 if the primitive bounds a closed volume that holds no light and `normal`
+    /// points out of it, −1 if `normal` points into it, 0 otherwise (open surfaces,
+    /// planes, volumes with a light inside): see [`crate::enclosure`].
+    pub enclosure: f32,
+}
+
+impl SurfaceHit {
+    /// True if a ray leaving the hit along `dir` enters the volume the surface encloses,
+    /// so that it meets the surface again before any light (none is inside).
+    #[inline]
+    pub fn enters_enclosure(&self, dir: Vec3A) -> bool {
+        self.enclosure * dir.dot(self.normal) < 0.0
+    }
+}
+
+/// What a primitive slot needs beyond its geometry.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct SlotInfo {
+    /// Index into [`World::materials`].
+    material: u32,
+    /// [`SurfaceHit::enclosure`].
+    enclosure: f32,
 }
 
 /// The render-ready scene.
@@ -39,11 +62,11 @@ pub struct World {
     /// Materials.
     pub materials: Vec<Material>,
     triangles: Triangles,
-    /// Material of each triangle slot.
-    triangle_materials: Vec<u32>,
+    /// Material and enclosure of each triangle slot.
+    triangle_info: Vec<SlotInfo>,
     shapes: Shapes,
-    /// Material of each shape slot.
-    shape_materials: Vec<u32>,
+    /// Material and enclosure of each shape slot.
+    shape_info: Vec<SlotInfo>,
     planes: Vec<(Plane, u32)>,
     /// Where the world origin of the render sits in scene coordinates.
     pub origin: DVec3,
@@ -53,9 +76,9 @@ pub struct World {
 #[derive(Default)]
 struct Gathered {
     triangles: Vec<Triangle>,
-    triangle_materials: Vec<u32>,
+    triangle_info: Vec<SlotInfo>,
     shapes: Vec<Shape>,
-    shape_materials: Vec<u32>,
+    shape_info: Vec<SlotInfo>,
     planes: Vec<(Plane, u32)>,
 }
 
@@ -85,11 +108,10 @@ impl World {
         let triangles = Triangles::new(&g.triangles).map_err(too_large)?;
         let shapes = Shapes::new(&g.shapes).map_err(too_large)?;
         // Padding slots are never hit; any material index does for them.
-        let material_of = |source: u32, materials: &[u32]| materials.get(source as usize).copied().unwrap_or(0);
-        let triangle_materials =
-            (0..triangles.slots() as u32).map(|s| material_of(triangles.source(s), &g.triangle_materials)).collect();
-        let shape_materials =
-            (0..shapes.len() as u32).map(|s| material_of(shapes.source(s), &g.shape_materials)).collect();
+        let info_of = |source: u32, info: &[SlotInfo]| info.get(source as usize).copied().unwrap_or_default();
+        let triangle_info =
+            (0..triangles.slots() as u32).map(|s| info_of(triangles.source(s), &g.triangle_info)).collect();
+        let shape_info = (0..shapes.len() as u32).map(|s| info_of(shapes.source(s), &g.shape_info)).collect();
         Ok(World {
             camera: Camera::new(&desc.camera, width, height),
             background: desc.background.into(),
@@ -97,9 +119,9 @@ impl World {
             lights: desc.lights.iter().map(|l| Light::new(l, origin)).collect(),
             materials: desc.materials.clone(),
             triangles,
-            triangle_materials,
+            triangle_info,
             shapes,
-            shape_materials,
+            shape_info,
             planes: g.planes,
             origin,
         })
@@ -161,7 +183,7 @@ impl World {
             let (plane, material) = &self.planes[i];
             let p = ray.at(t_far);
             let point = p - plane.normal * (plane.normal.dot(p) - plane.offset);
-            return Some(SurfaceHit { t: t_far, point, normal: plane.normal, material: *material });
+            return Some(SurfaceHit { t: t_far, point, normal: plane.normal, material: *material, enclosure: 0.0 });
         }
         if let Some((t, slot)) = shape {
             let (point, normal) = match self.shapes.shape(slot) {
@@ -171,15 +193,18 @@ impl World {
                 }
                 Shape::Instanced(s) => s.surface(ray, t),
             };
-            return Some(SurfaceHit { t, point, normal, material: self.shape_materials[slot as usize] });
+            let SlotInfo { material, enclosure } = self.shape_info[slot as usize];
+            return Some(SurfaceHit { t, point, normal, material, enclosure });
         }
         let h = triangle?;
         let tri = self.triangles.triangle(h.slot);
+        let SlotInfo { material, enclosure } = self.triangle_info[h.slot as usize];
         Some(SurfaceHit {
             t: h.hit.t,
             point: tri.point(h.hit.b1, h.hit.b2),
             normal: tri.normal().normalize_or(Vec3A::Z),
-            material: self.triangle_materials[h.slot as usize],
+            material,
+            enclosure,
         })
     }
 
@@ -189,6 +214,20 @@ impl World {
         self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
             || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
             || (!self.triangles.is_empty() && self.triangles.occluded(ray, t_min, t_max))
+    }
+
+    /// The same world with no surface marked as enclosing a volume, so that every
+    /// shadow ray is traced (what tests compare the shortcut against).
+    pub fn without_enclosures(mut self) -> World {
+        for info in self.triangle_info.iter_mut().chain(self.shape_info.iter_mut()) {
+            info.enclosure = 0.0;
+        }
+        self
+    }
+
+    /// Number of primitives marked as bounding a closed volume that holds no light.
+    pub fn enclosing_primitive_count(&self) -> usize {
+        self.triangle_info.iter().chain(&self.shape_info).filter(|i| i.enclosure != 0.0).count()
     }
 
     /// [`World::occluded`] with a per-light hint of the triangle block that blocked the
@@ -205,14 +244,16 @@ impl World {
 /// Bakes every object's transform (camera-relative) into world-space primitives.
 fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
     let mut g = Gathered::default();
+    let lights = enclosure::point_lights(&desc.lights, desc.camera.center);
     for object in &desc.objects {
         let material = object.material as u32;
         let m = relative * object.world_from_object;
         let affine = DAffine3::from_mat4(m);
         match &object.shape {
             SceneShape::Sphere { center, radius } => {
-                g.shapes.push(sphere(&m, &affine, *center, *radius));
-                g.shape_materials.push(material);
+                let (shape, enclosure) = sphere(&m, &affine, *center, *radius, &lights);
+                g.shapes.push(shape);
+                g.shape_info.push(SlotInfo { material, enclosure });
             }
             SceneShape::Plane { normal, offset } => {
                 // n·q = d with q = A⁻¹(p − t)  ⇔  (A⁻ᵀn)·p = d + (A⁻ᵀn)·t.
@@ -221,11 +262,20 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
                 let d = (offset + n.dot(affine.translation)) / length;
                 g.planes.push((Plane { normal: to_f32(n / length), offset: d as f32 }, material));
             }
-            SceneShape::Triangle { vertices } => push_triangle(&mut g, material, &affine, vertices),
+            SceneShape::Triangle { vertices } => {
+                push_triangle(&mut g, material, &affine, vertices);
+            }
             SceneShape::Mesh(mesh) => {
+                let first = g.triangles.len();
+                let mut kept = 0;
                 for tri in &mesh.triangles {
                     let vertices = tri.map(|i| mesh.vertices[i as usize]);
-                    push_triangle(&mut g, material, &affine, &vertices);
+                    kept += usize::from(push_triangle(&mut g, material, &affine, &vertices));
+                }
+                // A dropped sliver leaves a crack the watertight test does not cover.
+                if kept == mesh.triangles.len() && enclosure::is_closed(&mesh.triangles) {
+                    let sign = enclosure::mesh_sign(&g.triangles[first..], &lights) as f32;
+                    g.triangle_info[first..].iter_mut().for_each(|info| info.enclosure = sign);
                 }
             }
         }
@@ -233,24 +283,28 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
     g
 }
 
-/// A sphere under `m`: baked when `m` keeps it round, instanced otherwise.
-fn sphere(m: &DMat4, affine: &DAffine3, center: DVec3, radius: f64) -> Shape {
-    if let Some(scale) = similarity_scale(&affine.matrix3) {
-        return Shape::Sphere(Sphere {
-            center: to_f32(affine.transform_point3(center)),
-            radius: (radius * scale) as f32,
-        });
-    }
+/// A sphere under `m`: baked when `m` keeps it round, instanced otherwise; with its
+/// [`SurfaceHit::enclosure`] (normals point outward, so +1 unless a light is inside).
+fn sphere(m: &DMat4, affine: &DAffine3, center: DVec3, radius: f64, lights: &[DVec3]) -> (Shape, f32) {
     let inverse = affine.inverse();
-    Shape::Instanced(InstancedSphere {
+    // In object space, where the sphere is round; a light on the surface counts as in.
+    let holds_light = lights.iter().any(|&p| inverse.transform_point3(p).distance(center) <= radius * (1.0 + 1e-6));
+    let enclosure = if holds_light { 0.0 } else { 1.0 };
+    if let Some(scale) = similarity_scale(&affine.matrix3) {
+        let baked = Sphere { center: to_f32(affine.transform_point3(center)), radius: (radius * scale) as f32 };
+        return (Shape::Sphere(baked), enclosure);
+    }
+    let instanced = Shape::Instanced(InstancedSphere {
         sphere: Sphere { center: to_f32(center), radius: radius as f32 },
         object_from_world: Affine3A::from_mat4(DMat4::from(inverse).as_mat4()),
         world_from_object: Affine3A::from_mat4(m.as_mat4()),
         normal_to_world: Mat3A::from(inverse.matrix3.transpose().as_mat3()),
-    })
+    });
+    (instanced, enclosure)
 }
 
-fn push_triangle(g: &mut Gathered, material: u32, m: &DAffine3, v: &[DVec3; 3]) {
+/// Adds the triangle `v` under `m` unless it has no area; true if it was added.
+fn push_triangle(g: &mut Gathered, material: u32, m: &DAffine3, v: &[DVec3; 3]) -> bool {
     let mut world = v.map(|p| to_f32(m.transform_point3(p)));
     // A mirroring transform flips the cross product but not the course's normal
     // ((M⁻¹)ᵀ times the object normal): swap two corners to keep the course's side.
@@ -259,8 +313,10 @@ fn push_triangle(g: &mut Gathered, material: u32, m: &DAffine3, v: &[DVec3; 3]) 
     }
     let tri = Triangle { v: world };
     // Zero-area triangles can never be hit by the watertight test; drop them here.
-    if tri.normal().length_squared() > 0.0 {
+    let kept = tri.normal().length_squared() > 0.0;
+    if kept {
         g.triangles.push(tri);
-        g.triangle_materials.push(material);
+        g.triangle_info.push(SlotInfo { material, enclosure: 0.0 });
     }
+    kept
 }

@@ -9,6 +9,7 @@ mod bvh;
 mod course_cli;
 mod course_reference;
 mod determinism;
+mod enclosure;
 mod fuzz_props;
 mod interop;
 mod jobs;
