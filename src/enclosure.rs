@@ -55,11 +55,11 @@ pub fn mesh_sign(triangles: &[Triangle], lights: &[DVec3]) -> f64 {
     let corners = |t: &Triangle| t.v.map(|p| p.as_dvec3());
     let (lo, hi) = triangles
         .iter()
-        .flat_map(|t| corners(t))
+        .flat_map(corners)
         .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
     let diagonal = (hi - lo).length();
     // Six times the signed volume: Σ v0 · (v1 × v2).
-    let volume6: f64 = triangles.iter().map(|t| corners(t)).map(|[a, b, c]| a.dot(b.cross(c))).sum();
+    let volume6: f64 = triangles.iter().map(corners).map(|[a, b, c]| a.dot(b.cross(c))).sum();
     if !(volume6.abs() > 1e-9 * diagonal.powi(3)) {
         return 0.0;
     }
