@@ -292,6 +292,12 @@ fn info(path: &std::path::Path) -> Result<(), Error> {
         outln!(out, "bounds (bounded primitives): {min:.4} .. {max:.4}");
     }
     outln!(out, "acceleration: {}", if world.has_bvh() { "BVH" } else { "none (few primitives)" });
+    outln!(
+        out,
+        "closed surfaces: {} of {} bounded primitives (shadow rays into them are not traced)",
+        world.enclosing_primitive_count(),
+        world.primitive_count()
+    );
     for warning in &desc.warnings {
         outln!(out, "warning: {warning}");
     }

@@ -96,7 +96,8 @@ fn info_lists_what_the_scene_holds() {
     let out = raytracer(&root(), &["info", "scenes/course/scene4_14_faceted_gem.txt"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
-    for needle in ["perspective, angle 15°", "110 triangles", "lights: 3", "materials: 2", "bounds", "BVH"] {
+    let closed = "closed surfaces: 110 of 110 bounded primitives";
+    for needle in ["perspective, angle 15°", "110 triangles", "lights: 3", "materials: 2", "bounds", "BVH", closed] {
         assert!(text.contains(needle), "info lacks {needle}:\n{text}");
     }
 }
