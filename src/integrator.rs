@@ -97,23 +97,28 @@ pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
 
 /// Per light and recursion depth, the triangle block that blocked the last shadow ray:
 /// neighbouring pixels' shadow rays usually meet the same occluder, so it is tried
-/// before the BVH. One per worker, reused across its pixels.
+/// before the BVH. One per worker, reused across its pixels, and allocated once
+/// ([`Integrator::hints`]) so that no ray allocates.
 #[derive(Debug, Clone, Default)]
 pub struct OccluderHints {
     blocks: Vec<u32>,
+    /// The slot of any light or depth beyond `blocks` (hints sized for another world).
+    spare: u32,
 }
 
 /// Depths with hints of their own; deeper bounces share the last.
 const HINT_DEPTHS: usize = 4;
 
 impl OccluderHints {
+    /// Empty hints for `lights` lights.
+    pub fn new(lights: usize) -> Self {
+        OccluderHints { blocks: vec![u32::MAX; lights * HINT_DEPTHS], spare: u32::MAX }
+    }
+
     #[inline]
     fn slot(&mut self, light: usize, depth: u32) -> &mut u32 {
         let i = light * HINT_DEPTHS + (depth as usize).min(HINT_DEPTHS - 1);
-        if i >= self.blocks.len() {
-            self.blocks.resize(i + 1, u32::MAX);
-        }
-        &mut self.blocks[i]
+        self.blocks.get_mut(i).unwrap_or(&mut self.spare)
     }
 }
 
@@ -138,7 +143,13 @@ impl<'a> Integrator<'a> {
 
     /// The camera ray for image point `(x, y)` in `[0, 1]²`, with every pass.
     pub fn sample(&self, x: f32, y: f32) -> Sample {
-        self.sample_with(x, y, &mut OccluderHints::default())
+        self.sample_with(x, y, &mut self.hints())
+    }
+
+    /// Occluder hints for this world's lights, for a worker to pass to
+    /// [`Integrator::sample_with`].
+    pub fn hints(&self) -> OccluderHints {
+        OccluderHints::new(self.world.lights.len())
     }
 
     /// [`Integrator::sample`] with the occluder hints a worker keeps from pixel to pixel

@@ -69,7 +69,7 @@ pub fn render_splatted(
         .map(|first| {
             let rows = band_rows.min(height - first);
             let mut splats = Splats::new(width, height, passes, first, rows, halo);
-            let mut tally = BandTally::default();
+            let mut tally = BandTally::new(&integrator);
             for row in first..first + rows {
                 for x in 0..width {
                     pixel(&integrator, settings, (width, height), (x, row), &mut splats, &mut tally);
@@ -106,7 +106,7 @@ fn render_direct(
     let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
     let mut film = Film::new(width, height, passes);
     film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
-        let mut tally = BandTally::default();
+        let mut tally = BandTally::new(&integrator);
         for r in 0..band.rows {
             // The camera's y runs bottom to top.
             let y = height - 1 - (band.first_row + r);
@@ -139,11 +139,16 @@ fn traced(integrator: &Integrator<'_>, u: f32, v: f32, tally: &mut BandTally) ->
 
 /// What a worker keeps while it fills one band: counts for the stats, and the shadow
 /// occluder hints that carry from pixel to pixel.
-#[derive(Default)]
 struct BandTally {
     rays: u64,
     non_finite: u64,
     hints: OccluderHints,
+}
+
+impl BandTally {
+    fn new(integrator: &Integrator<'_>) -> Self {
+        BandTally { rays: 0, non_finite: 0, hints: integrator.hints() }
+    }
 }
 
 /// Traces and splats every sample of pixel `(x, row)` (row 0 at the top); `tally`
