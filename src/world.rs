@@ -12,6 +12,8 @@ use crate::geometry::{Aabb, InstancedSphere, Plane, Ray, Sphere, Triangle};
 use crate::light::Light;
 use crate::scene::{Material, SceneDesc, Shape as SceneShape};
 use glam::{Affine3A, DAffine3, DMat3, DMat4, DVec3, Mat3A, Vec3A};
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// What the nearest hit needs for shading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -245,6 +247,8 @@ impl World {
 fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
     let mut g = Gathered::default();
     let lights = enclosure::point_lights(&desc.lights, desc.camera.center);
+    // Closedness is topology, the same for every instance of a mesh: sort its edges once.
+    let mut closed: HashMap<usize, bool> = HashMap::new();
     for object in &desc.objects {
         let material = object.material as u32;
         let m = relative * object.world_from_object;
@@ -273,7 +277,11 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
                     kept += usize::from(push_triangle(&mut g, material, &affine, &vertices));
                 }
                 // A dropped sliver leaves a crack the watertight test does not cover.
-                if kept == mesh.triangles.len() && enclosure::is_closed(&mesh.triangles) {
+                if kept == mesh.triangles.len()
+                    && *closed
+                        .entry(Arc::as_ptr(mesh) as usize)
+                        .or_insert_with(|| enclosure::is_closed(&mesh.triangles))
+                {
                     let sign = enclosure::mesh_sign(&g.triangles[first..], &lights) as f32;
                     g.triangle_info[first..].iter_mut().for_each(|info| info.enclosure = sign);
                 }

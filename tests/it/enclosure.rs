@@ -144,3 +144,25 @@ fn open_meshes_and_single_triangles_are_never_taken_for_closed() {
     assert_eq!(world.enclosing_primitive_count(), 0);
     assert_eq!(differing_pixels(&fast, &slow), 0);
 }
+
+#[test]
+fn instances_of_one_mesh_are_judged_one_by_one() {
+    // One cube file, three instances; the point light sits inside the middle one only.
+    let desc = parse(
+        "PerspectiveCamera { center 0 0 8 direction 0 0 -1 up 0 1 0 angle 40 }
+         Lights { numLights 2
+             PointLight { position 0 0.2 0 color 0.9 0.9 0.9 attenuation 1 0 0 }
+             DirectionalLight { direction 0.2 -1 -0.3 color 0.5 0.5 0.5 } }
+         Background { color 0.1 0.1 0.2 ambientLight 0.1 0.1 0.1 }
+         Materials { numMaterials 1
+             PhongMaterial { diffuseColor 0.2 0.2 0.2 transparentColor 0.8 0.8 0.8 indexOfRefraction 1.3 } }
+         Group { numObjects 3
+             MaterialIndex 0
+             Transform { Translate -2.5 0 0 Scale 0.8 0.8 0.8 TriangleMesh { obj_file ../course/cube.obj } }
+             Transform { Scale 0.8 0.8 0.8 TriangleMesh { obj_file ../course/cube.obj } }
+             Transform { Translate 2.5 0 0 Scale -0.8 0.8 0.8 TriangleMesh { obj_file ../course/cube.obj } } }",
+    );
+    let (world, (fast, _), (slow, _)) = both_ways(&desc);
+    assert_eq!(world.enclosing_primitive_count(), 2 * 12);
+    assert_eq!(differing_pixels(&fast, &slow), 0);
+}
