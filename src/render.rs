@@ -106,7 +106,7 @@ fn render_direct(
     let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
     let mut film = Film::new(width, height, passes);
     film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
-        let mut tally = BandTally::new(&integrator);
+        let mut tally = BandTally::new(integrator);
         for r in 0..band.rows {
             // The camera's y runs bottom to top.
             let y = height - 1 - (band.first_row + r);
