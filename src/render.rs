@@ -59,10 +59,7 @@ pub fn render_splatted(
 ) -> (Film, RenderStats) {
     let integrator = Integrator::new(world, *settings, passes);
     let (rays, non_finite) = (AtomicU64::new(0), AtomicU64::new(0));
-    // A sample reaches at most ⌈reach + ½⌉ rows beyond its own; bands at least twice
-    // that deep keep the halo from outweighing the band.
-    let halo = (settings.filter.reach() + 0.5).ceil() as u32;
-    let band_rows = BAND_ROWS.max(2 * halo);
+    let (halo, band_rows) = band_layout(settings);
     let bands: Vec<u32> = (0..height).step_by(band_rows as usize).collect();
     let splats: Vec<Splats> = bands
         .into_par_iter()
@@ -83,6 +80,31 @@ pub fn render_splatted(
         .collect();
     let film = Film::from_splats(width, height, passes, &splats);
     (film, RenderStats { rays: rays.into_inner(), non_finite: non_finite.into_inner() })
+}
+
+/// The splatting path's halo depth and rows per band. A sample reaches at most
+/// ⌈reach + ½⌉ rows beyond its own; bands at least twice that deep keep the halo from
+/// outweighing the band.
+fn band_layout(settings: &RenderSettings) -> (u32, u32) {
+    let halo = (settings.filter.reach() + 0.5).ceil() as u32;
+    (halo, BAND_ROWS.max(2 * halo))
+}
+
+/// The most bytes of pixel buffers [`render`] holds at once for this image: the film,
+/// plus on the splatting path every band's weighted sums (its rows and their halo, a
+/// weight per pixel, and the own rows' depth), which live until they are added up.
+pub fn buffer_bytes(settings: &RenderSettings, width: u32, height: u32, passes: PassSet) -> u64 {
+    let (w, h) = (u64::from(width), u64::from(height));
+    let per_pixel = film::bytes_per_pixel(passes).max(4) as u64;
+    // Saturating: a size of u32::MAX² is to be refused, not to wrap to a small figure.
+    let film_bytes = w.saturating_mul(h).saturating_mul(per_pixel);
+    if one_sample_per_pixel(settings) {
+        return film_bytes;
+    }
+    let (halo, band_rows) = band_layout(settings);
+    let held_rows = h + u64::from(height.div_ceil(band_rows)) * 2 * u64::from(halo);
+    let depth = if passes.contains(crate::aov::Aov::Depth) { w.saturating_mul(h).saturating_mul(4) } else { 0 };
+    film_bytes.saturating_add(held_rows.saturating_mul(w).saturating_mul(per_pixel + 4)).saturating_add(depth)
 }
 
 /// True when every pixel is exactly its centre sample: one uniform sample and a box

@@ -9,7 +9,7 @@ use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Result};
 use crate::film::{Film, bytes_per_pixel};
 use crate::output::{self, ExrSettings, PreviewMapping};
-use crate::render::{RenderStats, render};
+use crate::render::{self, RenderStats, render};
 use crate::scene::{self, SceneDesc};
 use crate::settings::RenderSettings;
 use crate::world::World;
@@ -109,11 +109,14 @@ impl Job {
             return Err(Error::Settings(format!("size {w}×{h} has no pixels")));
         }
         let pixels = w * h;
-        let bytes = pixels * bytes_per_pixel(self.passes()).max(4) as u64;
-        if pixels > MAX_PIXELS || bytes > MAX_FILM_BYTES {
+        let film = pixels.saturating_mul(bytes_per_pixel(self.passes()).max(4) as u64);
+        // Antialiasing's filter sums come on top of the film (about 1.5–2× more).
+        let buffers = render::buffer_bytes(&self.settings, self.width, self.height, self.passes());
+        let what = if buffers > film { "film and filter sums" } else { "film" };
+        if pixels > MAX_PIXELS || buffers > MAX_FILM_BYTES {
             return Err(Error::Settings(format!(
-                "size {w}×{h} ({pixels} pixels) would need {:.1} GiB of film; the limits are {MAX_PIXELS} pixels and {} GiB",
-                bytes as f64 / (1u64 << 30) as f64,
+                "size {w}×{h} ({pixels} pixels) would need {:.1} GiB of {what}; the limits are {MAX_PIXELS} pixels and {} GiB",
+                buffers as f64 / (1u64 << 30) as f64,
                 MAX_FILM_BYTES >> 30
             )));
         }

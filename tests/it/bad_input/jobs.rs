@@ -49,6 +49,11 @@ fn jobs_that_cannot_render_fail_before_writing_anything() {
             "size 1000000×1000000 (1000000000000 pixels) would need 14901.2 GiB of film; the limits are 268435456 pixels and 16 GiB",
         ),
         (
+            "size-huge-antialiased",
+            2,
+            "size 12000×12000 (144000000 pixels) would need 37.6 GiB of film and filter sums; the limits are 268435456 pixels and 16 GiB",
+        ),
+        (
             "missing-output-folder",
             1,
             "OUT/no/such/folder/a.tga: cannot write into OUT/no/such/folder: No such file or directory",
