@@ -171,6 +171,7 @@ fn check(path: &Path) -> Result<(), Error> {
 fn check_job(job: &Job, created: Option<&Path>) -> Result<Vec<String>, Error> {
     job.check_size()?;
     let desc = scene::load(&job.scene)?;
+    job.check_outputs_spare_meshes(&desc)?;
     for out in job.outputs() {
         check_writable(&out, created)?;
     }

@@ -14,11 +14,22 @@ use crate::scene::{self, SceneDesc};
 use crate::settings::RenderSettings;
 use crate::world::World;
 use imgtool::tonemap::Tonemap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Most pixels one image may have (a 16 384 × 16 384 image).
 pub const MAX_PIXELS: u64 = 1 << 28;
+/// `path` with its folder resolved (`.`, `..`, links) when the folder exists, so that
+/// two spellings of one file compare equal; the file itself need not exist.
+fn resolved(path: &Path) -> PathBuf {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else { return path.to_path_buf() };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    match std::fs::canonicalize(dir) {
+        Ok(dir) => dir.join(name),
+        Err(_) => path.to_path_buf(),
+    }
+}
+
 /// Most film memory one render may allocate.
 pub const MAX_FILM_BYTES: u64 = 16 << 30;
 
@@ -127,8 +138,33 @@ impl Job {
     pub fn load(&self) -> Result<(SceneDesc, World)> {
         self.check_size()?;
         let desc = scene::load(&self.scene)?;
+        self.check_outputs_spare_meshes(&desc)?;
         let world = World::build(&desc, self.width, self.height)?;
         Ok((desc, world))
+    }
+
+    /// Refuses an output that would overwrite a mesh the scene loads (the job file
+    /// refuses the scene and itself before any scene is read). Paths are compared after
+    /// resolving `.`/`..` and links, as far as they exist.
+    pub fn check_outputs_spare_meshes(&self, desc: &SceneDesc) -> Result<()> {
+        let meshes: Vec<PathBuf> = desc
+            .objects
+            .iter()
+            .filter_map(|o| match &o.shape {
+                scene::Shape::Mesh(mesh) => Some(resolved(&mesh.path)),
+                _ => None,
+            })
+            .collect();
+        for out in self.outputs() {
+            if meshes.contains(&resolved(&out)) {
+                return Err(Error::Settings(format!(
+                    "output {} is an input: a mesh that {} loads",
+                    out.display(),
+                    self.scene.display()
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Renders the job and writes its files. `progress` receives rows as they finish.

@@ -104,6 +104,18 @@ fn outputs_over_inputs_or_over_each_other_are_refused_at_load() {
         let (stderr, code) = stderr_and_code(&raytracer(&root(), &["render", &job]));
         assert_input_error((stderr, code, Vec::new()), &format!("error: {job}: {message}"));
     }
+    // A mesh is known only once the scene is read: render and check refuse it then.
+    let mesh = std::fs::read(repo("tests/bad/jobs/output-is-mesh.obj")).unwrap();
+    let job = "tests/bad/jobs/output-is-mesh.toml";
+    let message =
+        "output tests/bad/jobs/output-is-mesh.obj is an input: a mesh that tests/bad/jobs/output-is-mesh.txt loads";
+    let (stderr, code) = stderr_and_code(&raytracer(&root(), &["render", job]));
+    assert_input_error((stderr, code, Vec::new()), &format!("error: job 'a': {message}"));
+    let out = raytracer(&root(), &["check", job]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(2), "{stdout}");
+    assert!(stdout.lines().any(|l| l == format!("a: error: {message}")), "{stdout}");
+    assert_eq!(std::fs::read(repo("tests/bad/jobs/output-is-mesh.obj")).unwrap(), mesh);
     assert_eq!(listing(&repo("tests/bad/jobs")), before);
     assert_eq!(std::fs::read(repo("tests/bad/jobs/output-is-input.txt")).unwrap(), original);
     let (stderr, code, files, dir) = render("same-output-twice", &[]);
