@@ -248,8 +248,8 @@ pub struct RawJob {
     pub shade_back: Option<bool>,
     /// `phong` or `blinn`.
     pub specular: Option<SpecularModel>,
-    /// Camera samples per pixel (default 1).
-    pub samples: Option<i64>,
+    /// Camera samples per pixel (default 1; a list sweeps).
+    pub samples: Option<OneOrMany<i64>>,
     /// `uniform` (default), `random` or `jittered`.
     pub sampler: Option<SamplerKind>,
     /// Reconstruction filter, `[job.filter]` (default: a box of radius ½).
@@ -460,8 +460,15 @@ fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec
     let scene = raw.scene.clone().ok_or("missing required key 'scene'")?;
     let bounces = raw.bounces.clone().unwrap_or(OneOrMany::One(Bounces(0))).values();
     let weights = raw.weight.clone().unwrap_or(OneOrMany::One(Weight(0.0))).values();
-    let combos: Vec<(u32, f32)> =
-        bounces.iter().flat_map(|&Bounces(b)| weights.iter().map(move |&Weight(w)| (b, w))).collect();
+    let samples: Vec<Option<i64>> = match &raw.samples {
+        None => vec![None],
+        Some(list) => list.values().into_iter().map(Some).collect(),
+    };
+    let combos: Vec<(u32, f32, Option<i64>)> = bounces
+        .iter()
+        .flat_map(|&Bounces(b)| weights.iter().map(move |&Weight(w)| (b, w)))
+        .flat_map(|(b, w)| samples.iter().map(move |&n| (b, w, n)))
+        .collect();
     if combos.is_empty() {
         return Err("a sweep list is empty".into());
     }
@@ -472,20 +479,26 @@ fn expand(raw: &RawJob, base: &Path, out_base: &Path) -> std::result::Result<Vec
         return Err(format!("'suffix' has {} names but the sweep has {} jobs", suffix.len(), combos.len()));
     }
     let named_by_suffix = name.contains("{suffix}") && raw.suffix.is_some();
-    if sweep && !named_by_suffix && !name.contains("{bounces}") && !name.contains("{weight}") {
-        return Err("a sweep needs '{suffix}' (with a suffix list), '{bounces}' or '{weight}' in its name".into());
+    let named_by_value = ["{bounces}", "{weight}", "{samples}"].iter().any(|key| name.contains(key));
+    if sweep && !named_by_suffix && !named_by_value {
+        return Err(
+            "a sweep needs '{suffix}' (with a suffix list), '{bounces}', '{weight}' or '{samples}' in its name".into(),
+        );
     }
     combos
         .iter()
         .enumerate()
-        .map(|(i, &(b, w))| {
+        .map(|(i, &(b, w, n))| {
             let suffix = raw.suffix.as_ref().map_or(String::new(), |s| s[i].clone());
             let expand_name = |s: &str| {
-                s.replace("{suffix}", &suffix).replace("{bounces}", &b.to_string()).replace("{weight}", &w.to_string())
+                s.replace("{suffix}", &suffix)
+                    .replace("{bounces}", &b.to_string())
+                    .replace("{weight}", &w.to_string())
+                    .replace("{samples}", &n.unwrap_or(1).to_string())
             };
             let job_name = expand_name(&name);
             let outputs = |s: &str| tidy(&out_base.join(expand_name(s).replace("{name}", &job_name)));
-            resolve(raw, job_name.clone(), tidy(&base.join(&scene)), b, w, &outputs)
+            resolve(raw, job_name.clone(), tidy(&base.join(&scene)), (b, w, n), &outputs)
         })
         .collect()
 }
@@ -494,8 +507,7 @@ fn resolve(
     raw: &RawJob,
     name: String,
     scene: PathBuf,
-    bounces: u32,
-    weight: f32,
+    (bounces, weight, samples): (u32, f32, Option<i64>),
     outputs: &dyn Fn(&str) -> PathBuf,
 ) -> std::result::Result<Job, String> {
     let Size { width, height } = raw.size.ok_or("missing required key 'size'")?;
@@ -506,7 +518,7 @@ fn resolve(
         weight_norm: raw.weight_norm.unwrap_or_default(),
         shade_back: raw.shade_back.unwrap_or(false),
         specular: raw.specular.unwrap_or_default(),
-        samples: sampler::resolve_samples(raw.samples, raw.sampler)?,
+        samples: sampler::resolve_samples(samples, raw.sampler)?,
         sampler: raw.sampler.unwrap_or_default(),
         filter: raw.filter.map(|f| f.resolve()).transpose()?.unwrap_or_default(),
     };

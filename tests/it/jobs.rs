@@ -40,6 +40,28 @@ fn sweep_names_can_use_the_swept_value() {
 }
 
 #[test]
+fn samples_sweep_like_bounces_and_weight() {
+    let dir = scratch();
+    let body = "[[job]]\nname = \"s{samples}_b{bounces}\"\nsampler = \"jittered\"\nsamples = [1, 4]\nbounces = [0, 2]\nexr = \"{name}.exr\"\n";
+    let jobs = write_job(dir.path(), body);
+    raytracer_ok(dir.path(), &["render", &jobs]);
+    for (samples, bounces) in [(1, 0), (4, 0), (1, 2), (4, 2)] {
+        let path = dir.path().join(format!("s{samples}_b{bounces}.exr"));
+        let attributes = load(&path).attributes;
+        for (key, value) in [("raytracer/samples", samples), ("raytracer/bounces", bounces)] {
+            assert!(attributes.iter().any(|(k, v)| k == key && v.contains(&value.to_string())), "{attributes:?}");
+        }
+    }
+    let beauty = |name: &str| load(&dir.path().join(name)).channels[0].data.clone();
+    assert_ne!(beauty("s1_b2.exr"), beauty("s4_b2.exr"), "4 jittered samples must change the edges");
+    // A bad count in the list names its job.
+    let jobs = write_job(dir.path(), &body.replace("[1, 4]", "[1, 0]"));
+    let (stderr, code) = stderr_and_code(&raytracer(dir.path(), &["check", &jobs]));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("job 1 (s{samples}_b{bounces}): samples 0 is outside 1..="), "{stderr}");
+}
+
+#[test]
 fn job_selection_and_overrides_apply() {
     let dir = scratch();
     let jobs = write_job(
