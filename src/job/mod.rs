@@ -19,17 +19,6 @@ use std::time::{Duration, Instant};
 
 /// Most pixels one image may have (a 16 384 × 16 384 image).
 pub const MAX_PIXELS: u64 = 1 << 28;
-/// `path` with its folder resolved (`.`, `..`, links) when the folder exists, so that
-/// two spellings of one file compare equal; the file itself need not exist.
-fn resolved(path: &Path) -> PathBuf {
-    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else { return path.to_path_buf() };
-    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
-    match std::fs::canonicalize(dir) {
-        Ok(dir) => dir.join(name),
-        Err(_) => path.to_path_buf(),
-    }
-}
-
 /// Most film memory one render may allocate.
 pub const MAX_FILM_BYTES: u64 = 16 << 30;
 
@@ -223,5 +212,16 @@ impl Job {
         .map(|(k, v)| (format!("raytracer/{k}"), v))
         .chain([("software".to_string(), format!("raytracer {}", env!("CARGO_PKG_VERSION")))])
         .collect()
+    }
+}
+
+/// `path` with its folder resolved (`.`, `..`, links) when the folder exists, so that
+/// two spellings of one file compare equal; the file itself need not exist.
+fn resolved(path: &Path) -> PathBuf {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else { return path.to_path_buf() };
+    let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+    match std::fs::canonicalize(dir) {
+        Ok(dir) => dir.join(name),
+        Err(_) => path.to_path_buf(),
     }
 }
