@@ -58,8 +58,11 @@ pub fn mesh_sign(triangles: &[Triangle], lights: &[DVec3]) -> f64 {
         .flat_map(corners)
         .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
     let diagonal = (hi - lo).length();
-    // Six times the signed volume: Σ v0 · (v1 × v2).
-    let volume6: f64 = triangles.iter().map(corners).map(|[a, b, c]| a.dot(b.cross(c))).sum();
+    // Six times the signed volume: Σ v0 · (v1 × v2), about the box's centre so that a
+    // mesh far from the camera loses no digits to |v|³ terms that cancel.
+    let centre = (lo + hi) * 0.5;
+    let volume6: f64 =
+        triangles.iter().map(corners).map(|[a, b, c]| (a - centre).dot((b - centre).cross(c - centre))).sum();
     if !(volume6.abs() > 1e-9 * diagonal.powi(3)) {
         return 0.0;
     }
