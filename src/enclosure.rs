@@ -15,7 +15,8 @@
 //!   itself (a region of winding number −1 behind an outward face): a modelling error
 //!   that no course mesh has and that would only affect points on the fold.
 //!
-//! Anything else (single triangles, planes, open or oversized meshes) is traced as usual.
+//! Anything else (single triangles, planes, open or oversized meshes, and whatever a
+//! world's [`Budget`] of light tests no longer covers) is traced as usual.
 
 use crate::geometry::Triangle;
 use crate::scene::LightDesc;
@@ -25,6 +26,37 @@ use rayon::prelude::*;
 /// Meshes with more triangles are not checked: the edge sort needs 24 bytes a triangle
 /// while it runs, and the few shadow rays saved per triangle stop paying for it.
 pub const MAX_CHECKED_TRIANGLES: usize = 1 << 20;
+
+/// Point-against-primitive tests (a light against a sphere, or against one triangle of
+/// a winding number) one world may spend deciding what is closed: enough for every
+/// course scene many times over, while a scene of a million lights and a million spheres
+/// cannot spend minutes before it renders. Once spent, the remaining surfaces are
+/// traced as usual.
+pub const WORK_LIMIT: u64 = 100_000_000;
+
+/// What is left of [`WORK_LIMIT`] while a world is built.
+#[derive(Debug, Clone)]
+pub struct Budget {
+    remaining: u64,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget { remaining: WORK_LIMIT }
+    }
+}
+
+impl Budget {
+    /// Takes `work` tests; false, taking nothing, if fewer remain.
+    pub fn take(&mut self, work: usize) -> bool {
+        let work = work as u64;
+        let enough = work <= self.remaining;
+        if enough {
+            self.remaining -= work;
+        }
+        enough
+    }
+}
 
 /// True if every edge of `triangles` (vertex indices) is run once in each direction:
 /// the mesh is closed and consistently oriented. Triangles repeating an index fail.
@@ -50,8 +82,9 @@ pub fn is_closed(triangles: &[[u32; 3]]) -> bool {
 /// The enclosure sign of a closed, consistently oriented mesh (see
 /// [`crate::world::SurfaceHit::enclosure`]): +1 if its triangles' normals (the right-hand
 /// rule on their corners) point out of the volume, −1 if into it, 0 if the volume is
-/// too flat to tell or a point light lies inside or on it.
-pub fn mesh_sign(triangles: &[Triangle], lights: &[DVec3]) -> f64 {
+/// too flat to tell, a point light lies inside or on it, or `budget` cannot pay for a
+/// light's winding number.
+pub fn mesh_sign(triangles: &[Triangle], lights: &[DVec3], budget: &mut Budget) -> f64 {
     let corners = |t: &Triangle| t.v.map(|p| p.as_dvec3());
     let (lo, hi) = triangles
         .iter()
@@ -70,7 +103,7 @@ pub fn mesh_sign(triangles: &[Triangle], lights: &[DVec3]) -> f64 {
         // Outside the box the winding number is 0; inside it, count.
         let margin = 1e-6 * diagonal;
         let in_box = light.cmpge(lo - margin).all() && light.cmple(hi + margin).all();
-        if in_box && !(winding_number(light, triangles).abs() < 0.25) {
+        if in_box && !(budget.take(triangles.len()) && winding_number(light, triangles).abs() < 0.25) {
             return 0.0;
         }
     }
@@ -143,14 +176,29 @@ mod tests {
         let (vertices, triangles) = cube();
         let outward = placed(&vertices, &triangles, DVec3::splat(-0.5));
         let far = [DVec3::new(0.0, 5.0, 0.0), DVec3::new(0.2, 0.9, 0.0)];
-        assert_eq!(mesh_sign(&outward, &far), 1.0);
+        assert_eq!(mesh_sign(&outward, &far, &mut Budget::default()), 1.0);
         let inward: Vec<Triangle> = outward.iter().map(|t| Triangle { v: [t.v[0], t.v[2], t.v[1]] }).collect();
-        assert_eq!(mesh_sign(&inward, &far), -1.0);
+        assert_eq!(mesh_sign(&inward, &far, &mut Budget::default()), -1.0);
         for inside in [DVec3::ZERO, DVec3::new(0.49, -0.49, 0.3)] {
-            assert_eq!(mesh_sign(&outward, &[far[0], inside]), 0.0, "light at {inside}");
-            assert_eq!(mesh_sign(&inward, &[inside]), 0.0, "light at {inside}");
+            assert_eq!(mesh_sign(&outward, &[far[0], inside], &mut Budget::default()), 0.0, "light at {inside}");
+            assert_eq!(mesh_sign(&inward, &[inside], &mut Budget::default()), 0.0, "light at {inside}");
         }
-        assert_eq!(mesh_sign(&outward, &[DVec3::new(0.5, 0.0, 0.0)]), 0.0, "a light on a face");
+        assert_eq!(mesh_sign(&outward, &[DVec3::new(0.5, 0.0, 0.0)], &mut Budget::default()), 0.0, "a light on a face");
+    }
+
+    #[test]
+    fn a_light_in_the_box_costs_a_winding_number_from_the_budget() {
+        // A tetrahedron, normals outward; the light is in its box but outside it.
+        let v = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        let tetra = placed(&v, &[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], DVec3::ZERO);
+        assert!(is_closed(&[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]));
+        let light = [DVec3::splat(0.8)];
+        let mut budget = Budget { remaining: 5 };
+        assert_eq!(mesh_sign(&tetra, &light, &mut budget), 1.0);
+        assert_eq!(budget.remaining, 1, "four triangles' worth taken");
+        assert_eq!(mesh_sign(&tetra, &light, &mut budget), 0.0, "too little left: traced as usual");
+        assert_eq!(budget.remaining, 1);
+        assert_eq!(mesh_sign(&tetra, &[DVec3::splat(3.0)], &mut budget), 1.0, "outside the box: free");
     }
 
     #[test]
@@ -159,7 +207,7 @@ mod tests {
         let v = [Vec3A::ZERO, Vec3A::X, Vec3A::Y];
         let sheet = [Triangle { v }, Triangle { v: [v[0], v[2], v[1]] }];
         assert!(is_closed(&[[0, 1, 2], [0, 2, 1]]));
-        assert_eq!(mesh_sign(&sheet, &[]), 0.0);
+        assert_eq!(mesh_sign(&sheet, &[], &mut Budget::default()), 0.0);
     }
 
     #[test]

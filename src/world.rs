@@ -247,6 +247,7 @@ impl World {
 fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
     let mut g = Gathered::default();
     let lights = enclosure::point_lights(&desc.lights, desc.camera.center);
+    let mut budget = enclosure::Budget::default();
     // Closedness is topology, the same for every instance of a mesh: sort its edges once.
     let mut closed: HashMap<usize, bool> = HashMap::new();
     for object in &desc.objects {
@@ -255,7 +256,7 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
         let affine = DAffine3::from_mat4(m);
         match &object.shape {
             SceneShape::Sphere { center, radius } => {
-                let (shape, enclosure) = sphere(&m, &affine, *center, *radius, &lights);
+                let (shape, enclosure) = sphere(&m, &affine, *center, *radius, &lights, &mut budget);
                 g.shapes.push(shape);
                 g.shape_info.push(SlotInfo { material, enclosure });
             }
@@ -282,7 +283,7 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
                         .entry(Arc::as_ptr(mesh) as usize)
                         .or_insert_with(|| enclosure::is_closed(&mesh.triangles))
                 {
-                    let sign = enclosure::mesh_sign(&g.triangles[first..], &lights) as f32;
+                    let sign = enclosure::mesh_sign(&g.triangles[first..], &lights, &mut budget) as f32;
                     g.triangle_info[first..].iter_mut().for_each(|info| info.enclosure = sign);
                 }
             }
@@ -292,12 +293,21 @@ fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
 }
 
 /// A sphere under `m`: baked when `m` keeps it round, instanced otherwise; with its
-/// [`SurfaceHit::enclosure`] (normals point outward, so +1 unless a light is inside).
-fn sphere(m: &DMat4, affine: &DAffine3, center: DVec3, radius: f64, lights: &[DVec3]) -> (Shape, f32) {
+/// [`SurfaceHit::enclosure`] (normals point outward, so +1 unless a light is inside or
+/// `budget` cannot pay for the test).
+fn sphere(
+    m: &DMat4,
+    affine: &DAffine3,
+    center: DVec3,
+    radius: f64,
+    lights: &[DVec3],
+    budget: &mut enclosure::Budget,
+) -> (Shape, f32) {
     let inverse = affine.inverse();
     // In object space, where the sphere is round; a light on the surface counts as in.
-    let holds_light = lights.iter().any(|&p| inverse.transform_point3(p).distance(center) <= radius * (1.0 + 1e-6));
-    let enclosure = if holds_light { 0.0 } else { 1.0 };
+    let may_hold_light = !budget.take(lights.len())
+        || lights.iter().any(|&p| inverse.transform_point3(p).distance(center) <= radius * (1.0 + 1e-6));
+    let enclosure = if may_hold_light { 0.0 } else { 1.0 };
     if let Some(scale) = similarity_scale(&affine.matrix3) {
         let baked = Sphere { center: to_f32(affine.transform_point3(center)), radius: (radius * scale) as f32 };
         return (Shape::Sphere(baked), enclosure);
