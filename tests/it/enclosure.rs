@@ -3,7 +3,8 @@
 //! traced. These tests hold it to the traced answer, bit for bit, on every pass.
 
 use crate::harness::*;
-use crate::stress::{course_settings, parse};
+use crate::stress::{course_settings, moved, parse};
+use glam::DVec3;
 use raytracer::aov::PassSet;
 use raytracer::film::Film;
 use raytracer::render::{RenderStats, render};
@@ -60,6 +61,38 @@ fn every_course_scene_renders_the_same_bits_with_the_shortcut_and_traces_fewer_r
     }
     println!("all course scenes: {saved} of {total} rays saved");
     assert!(saved > 0);
+}
+
+#[test]
+fn every_stress_scene_renders_the_same_bits_with_the_shortcut() {
+    // The extremes: a gem 10⁶ units out, IOR 10⁻³ and 10³, total internal reflection,
+    // grazing planes, rays through mesh edges and vertices, colours above 1.
+    let mut scenes: Vec<_> = std::fs::read_dir(repo("scenes/stress"))
+        .expect("scenes/stress")
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 10, "{scenes:?}");
+    for path in scenes {
+        let desc = raytracer::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let (world, (fast, fast_stats), (slow, slow_stats)) = both_ways(&desc);
+        let differing = differing_pixels(&fast, &slow);
+        println!(
+            "{}: {} enclosing primitives, rays {} → {}, {differing} pixels differ",
+            path.display(),
+            world.enclosing_primitive_count(),
+            slow_stats.rays,
+            fast_stats.rays
+        );
+        assert_eq!(differing, 0, "{}", path.display());
+        // Tiny and far: offsets and winding numbers at other magnitudes.
+        for (scale, offset) in [(1e-4, DVec3::ZERO), (1.0, DVec3::splat(1e6)), (1e4, DVec3::splat(-3e5))] {
+            let (_, (fast, _), (slow, _)) = both_ways(&moved(&desc, scale, offset));
+            let differing = differing_pixels(&fast, &slow);
+            assert_eq!(differing, 0, "{} scaled {scale} moved {offset}", path.display());
+        }
+    }
 }
 
 #[test]
