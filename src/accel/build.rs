@@ -45,13 +45,18 @@ impl Costs {
     }
 }
 
-/// A binary tree over item ranges of the build order.
+/// A binary tree over item ranges of the build order. Each subtree knows what it
+/// takes once laid out (its 4-wide nodes and its leaf items), so that
+/// [`super::bvh4`] can lay subtrees out in parallel, each into its own part of the
+/// arrays, and get the layout a depth-first walk would.
 #[derive(Debug)]
 pub(super) enum Tree {
-    /// Items `first..first + count` of the order.
-    Leaf { bounds: Aabb, first: u32, count: u32 },
-    /// Two subtrees.
-    Inner { bounds: Aabb, children: Box<[Tree; 2]> },
+    /// Primitives `first..first + count` of the order, stored as `items` leaf items
+    /// (`⌈count / width⌉`).
+    Leaf { bounds: Aabb, first: u32, count: u32, items: u32 },
+    /// Two subtrees; `nodes4` 4-wide nodes when this node roots a 4-wide node (see
+    /// [`Tree::four_children`]), `items` leaf items below it.
+    Inner { bounds: Aabb, children: Box<[Tree; 2]>, nodes4: u32, items: u32 },
 }
 
 impl Tree {
@@ -59,6 +64,68 @@ impl Tree {
     pub fn bounds(&self) -> &Aabb {
         match self {
             Tree::Leaf { bounds, .. } | Tree::Inner { bounds, .. } => bounds,
+        }
+    }
+
+    /// Leaf items of the subtree.
+    pub fn items(&self) -> u32 {
+        match self {
+            Tree::Leaf { items, .. } | Tree::Inner { items, .. } => *items,
+        }
+    }
+
+    /// 4-wide nodes of the subtree laid out with its root as a 4-wide node (0 for a leaf).
+    pub fn nodes4(&self) -> u32 {
+        match self {
+            Tree::Leaf { .. } => 0,
+            Tree::Inner { nodes4, .. } => *nodes4,
+        }
+    }
+
+    /// An inner node with its two children, its 4-wide count and its items.
+    fn inner(bounds: Aabb, children: [Tree; 2]) -> Tree {
+        let items = children[0].items() + children[1].items();
+        let (kids, len) = Tree::four_children(&children);
+        let nodes4 = 1 + kids[..len].iter().map(|kid| kid.nodes4()).sum::<u32>();
+        Tree::Inner { bounds, children: Box::new(children), nodes4, items }
+    }
+
+    /// The children of the 4-wide node that binary children `children` open into: the
+    /// inner child with the largest box (the last of equals) is replaced by its two
+    /// children, its place taken by the last one, until four remain or only leaves.
+    /// Returns them and how many there are.
+    pub fn four_children(children: &[Tree; 2]) -> ([&Tree; 4], usize) {
+        let mut kids = [&children[0], &children[1], &children[0], &children[0]];
+        let mut len = 2;
+        while len < 4 {
+            let mut widest: Option<usize> = None;
+            for i in 0..len {
+                if matches!(kids[i], Tree::Inner { .. })
+                    && widest
+                        .is_none_or(|w| kids[i].bounds().half_area().total_cmp(&kids[w].bounds().half_area()).is_ge())
+                {
+                    widest = Some(i);
+                }
+            }
+            let Some(i) = widest else { break };
+            let Tree::Inner { children: grand, .. } = kids[i] else { break };
+            kids[i] = kids[len - 1];
+            kids[len - 1] = &grand[0];
+            kids[len] = &grand[1];
+            len += 1;
+        }
+        (kids, len)
+    }
+
+    /// Drops the tree, large subtrees on other threads: freeing a million boxed nodes
+    /// one by one is a tenth of the layout's time.
+    pub fn drop_in_parallel(self) {
+        match self {
+            Tree::Inner { children, items, .. } if items as usize >= PARALLEL_SUBTREE => {
+                let [left, right] = *children;
+                rayon::join(|| left.drop_in_parallel(), || right.drop_in_parallel());
+            }
+            tree => drop(tree),
         }
     }
 }
@@ -140,7 +207,8 @@ fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, exten
         Some(split) => split,
         // The SAH preferred a leaf, or no plane separated the centroids.
         None if items.len() <= costs.max_leaf => {
-            return Tree::Leaf { bounds, first: offset, count: items.len() as u32 };
+            let count = items.len() as u32;
+            return Tree::Leaf { bounds, first: offset, count, items: count.div_ceil(costs.width as u32) };
         }
         None => {
             let mid = median_split(&mut items, &centroids);
@@ -160,7 +228,7 @@ fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, exten
             subtree(right, right_offset, depth + 1, costs, right_extent),
         )
     };
-    Tree::Inner { bounds, children: Box::new([children.0, children.1]) }
+    Tree::inner(bounds, [children.0, children.1])
 }
 
 /// Per-axis bin boxes and counts.

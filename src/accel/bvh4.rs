@@ -8,9 +8,8 @@
 
 mod collapse;
 
-use super::build::{Costs, Tree, build};
 use crate::geometry::{Aabb, Ray};
-use collapse::collapse;
+pub(super) use collapse::LeafSlots;
 use glam::{Vec3A, Vec4};
 
 /// Top bit of a child reference: a leaf.
@@ -158,38 +157,6 @@ pub struct Bvh4 {
 pub struct TooLarge;
 
 impl Bvh4 {
-    /// Builds a tree over `bounds` priced by `costs`. `pack(order)` receives each leaf's
-    /// primitives (indices into `bounds`), stores them as leaf items and returns the
-    /// first item and the item count (1 to 16).
-    pub(super) fn build(
-        bounds: Vec<Aabb>,
-        costs: &Costs,
-        mut pack: impl FnMut(&[u32]) -> (u32, u32),
-    ) -> Result<Bvh4, TooLarge> {
-        // A leaf of `max_leaf` primitives must fit in one leaf reference.
-        assert!(costs.max_leaf.div_ceil(costs.width) <= MAX_LEAF_ITEMS as usize, "leaf too large for its reference");
-        let (tree, order) = build(bounds, costs);
-        let mut nodes = vec![Node4::EMPTY];
-        let mut items = 0u64;
-        let mut pack = |first: u32, count: u32| {
-            let (item, n) = pack(&order[first as usize..(first + count) as usize]);
-            items += n as u64;
-            debug_assert!((1..=MAX_LEAF_ITEMS).contains(&n));
-            LEAF | (item << COUNT_BITS) | (n - 1)
-        };
-        match &tree {
-            None => {}
-            Some(leaf @ Tree::Leaf { first, count, .. }) => nodes[0].set(0, leaf.bounds(), pack(*first, *count)),
-            Some(inner) => collapse(inner, 0, &mut nodes, &mut pack),
-        }
-        let mut bvh = Bvh4 { nodes, stack_need: 0 };
-        bvh.stack_need = 3 * bvh.stats().depth + 1;
-        if items > MAX_ITEMS as u64 || bvh.stack_need > STACK {
-            return Err(TooLarge);
-        }
-        Ok(bvh)
-    }
-
     /// Node, leaf and depth counts.
     pub fn stats(&self) -> BvhStats {
         let mut stats =

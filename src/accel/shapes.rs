@@ -58,12 +58,9 @@ impl Shapes {
             return Ok(Shapes { shapes: shapes.to_vec(), sources: (0..shapes.len() as u32).collect(), bvh: None });
         }
         let bounds: Vec<Aabb> = shapes.iter().map(Shape::bounds).collect();
-        let mut sources: Vec<u32> = Vec::with_capacity(shapes.len());
-        let bvh = Bvh4::build(bounds, &COSTS, |ids| {
-            let first = sources.len() as u32;
-            sources.extend_from_slice(ids);
-            (first, ids.len() as u32)
-        })?;
+        let plan = Bvh4::plan(bounds, &COSTS)?;
+        let mut sources = vec![0; plan.items()];
+        let bvh = plan.finish(&mut sources[..], |ids, slots| slots.copy_from_slice(ids))?;
         let ordered = sources.iter().map(|&i| shapes[i as usize]).collect();
         Ok(Shapes { shapes: ordered, sources, bvh: Some(bvh) })
     }

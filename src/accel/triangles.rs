@@ -7,7 +7,7 @@
 //! order with a strict `<` finds the same hit.
 
 use super::build::Costs;
-use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
+use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, LeafSlots, TooLarge};
 use super::packet::{PACKET, PacketAny, PacketBox, PacketClosest};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
 use rayon::prelude::*;
@@ -48,15 +48,19 @@ impl Triangles {
             return Ok(set);
         }
         let bounds: Vec<Aabb> = triangles.par_iter().map(Triangle::bounds).collect();
-        let mut blocks = Vec::with_capacity(triangles.len().div_ceil(4) + triangles.len() / 8);
-        let mut sources = Vec::with_capacity(blocks.capacity() * 4);
-        let bvh = Bvh4::build(bounds, &COSTS, |ids| {
-            let first = blocks.len() as u32;
-            for chunk in ids.chunks(4) {
-                blocks.push(pack(triangles, chunk));
-                sources.extend((0..4).map(|lane| chunk.get(lane).copied().unwrap_or(u32::MAX)));
+        let plan = Bvh4::plan(bounds, &COSTS)?;
+        // Filled in parallel: the first touch of 40 MB of blocks (1M triangles) is
+        // mostly page faults, which would otherwise come one by one in the layout.
+        let mut blocks: Vec<Triangle4> = (0..plan.items()).into_par_iter().map(|_| Triangle4::pack(&[])).collect();
+        let mut sources = vec![u32::MAX; plan.items() * 4];
+        let slots = BlockSlots { blocks: &mut blocks, sources: &mut sources };
+        let bvh = plan.finish(slots, |ids, slots| {
+            for ((block, lanes), chunk) in
+                slots.blocks.iter_mut().zip(slots.sources.chunks_exact_mut(4)).zip(ids.chunks(4))
+            {
+                *block = pack(triangles, chunk);
+                lanes[..chunk.len()].copy_from_slice(chunk);
             }
-            (first, blocks.len() as u32 - first)
         })?;
         Ok(Triangles { blocks, sources, bvh: Some(bvh) })
     }
@@ -299,6 +303,20 @@ impl AnyLeaves for Any<'_> {
         let hit = blocks.iter().position(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0);
         self.found = hit.map(|i| first + i as u32);
         hit.is_some()
+    }
+}
+
+/// Blocks and their lanes' sources, cut alike.
+struct BlockSlots<'a> {
+    blocks: &'a mut [Triangle4],
+    sources: &'a mut [u32],
+}
+
+impl LeafSlots for BlockSlots<'_> {
+    fn split_at(self, items: usize) -> (Self, Self) {
+        let (blocks, other_blocks) = self.blocks.split_at_mut(items);
+        let (sources, other_sources) = self.sources.split_at_mut(items * 4);
+        (BlockSlots { blocks, sources }, BlockSlots { blocks: other_blocks, sources: other_sources })
     }
 }
 

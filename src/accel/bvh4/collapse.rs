@@ -1,35 +1,149 @@
-//! The binary build tree folded into 4-wide nodes, depth first: the layout traversal
-//! reads (a node's subtrees are contiguous, leaves packed in the order met).
+//! The binary build tree folded into 4-wide nodes, in the layout a depth-first walk
+//! gives (a node's subtrees contiguous, leaves packed in the order met), written in
+//! parallel: every subtree knows its node and item counts ([`Tree::nodes4`],
+//! [`Tree::items`]), so each one fills its own part of the arrays on any thread and
+//! the layout does not depend on the thread count.
 
-use super::Node4;
-use crate::accel::build::Tree;
+use super::{COUNT_BITS, LEAF, MAX_ITEMS, MAX_LEAF_ITEMS, Node4, STACK, TooLarge};
+use crate::accel::build::{Costs, Tree, build};
+use crate::accel::bvh4::Bvh4;
+use crate::geometry::Aabb;
+use rayon::prelude::*;
 
-/// Writes the 4-wide node for the binary `inner` node at `index`, then its subtrees:
-/// the largest inner child is opened until four children (or only leaves) remain.
-pub(super) fn collapse(tree: &Tree, index: usize, nodes: &mut Vec<Node4>, pack: &mut impl FnMut(u32, u32) -> u32) {
-    let Tree::Inner { children, .. } = tree else { return };
-    let mut kids: Vec<&Tree> = children.iter().collect();
-    while kids.len() < 4 {
-        let widest = kids
-            .iter()
-            .enumerate()
-            .filter(|(_, k)| matches!(k, Tree::Inner { .. }))
-            .max_by(|a, b| a.1.bounds().half_area().total_cmp(&b.1.bounds().half_area()))
-            .map(|(i, _)| i);
-        let Some(i) = widest else { break };
-        let Tree::Inner { children, .. } = kids.swap_remove(i) else { break };
-        kids.extend(children.iter());
-    }
-    for (slot, kid) in kids.into_iter().enumerate() {
-        let child = match kid {
-            Tree::Leaf { first, count, .. } => pack(*first, *count),
-            Tree::Inner { .. } => {
-                nodes.push(Node4::EMPTY);
-                let child = nodes.len() - 1;
-                collapse(kid, child, nodes, pack);
-                child as u32
-            }
-        };
-        nodes[index].set(slot, kid.bounds(), child);
+/// Subtrees with at least this many leaf items are laid out on other threads.
+const PARALLEL_ITEMS: u32 = 1024;
+
+/// Where the caller stores leaf items: split into disjoint parts, one per subtree, so
+/// that subtrees fill theirs in parallel.
+pub(in crate::accel) trait LeafSlots: Send + Sized {
+    /// The first `items` items and the rest.
+    fn split_at(self, items: usize) -> (Self, Self);
+}
+
+impl LeafSlots for &mut [u32] {
+    fn split_at(self, items: usize) -> (Self, Self) {
+        self.split_at_mut(items)
     }
 }
+
+/// A built binary tree waiting for its leaf storage: [`Plan::items`] says how many
+/// leaf items the caller must make room for, [`Plan::finish`] lays the tree out.
+pub(in crate::accel) struct Plan {
+    tree: Option<Tree>,
+    order: Vec<u32>,
+}
+
+impl Bvh4 {
+    /// Builds the binary tree over `bounds` priced by `costs`; a leaf of `n`
+    /// primitives takes `⌈n / costs.width⌉` items.
+    pub(in crate::accel) fn plan(bounds: Vec<Aabb>, costs: &Costs) -> Result<Plan, TooLarge> {
+        // A leaf of `max_leaf` primitives must fit in one leaf reference.
+        assert!(costs.max_leaf.div_ceil(costs.width) <= MAX_LEAF_ITEMS as usize, "leaf too large for its reference");
+        let (tree, order) = build(bounds, costs);
+        if tree.as_ref().is_some_and(|tree| tree.items() > MAX_ITEMS) {
+            return Err(TooLarge);
+        }
+        Ok(Plan { tree, order })
+    }
+}
+
+impl Plan {
+    /// Leaf items the tree needs.
+    pub fn items(&self) -> usize {
+        self.tree.as_ref().map_or(0, |tree| tree.items() as usize)
+    }
+
+    /// Lays the tree out: `leaf(primitives, slots)` stores a leaf's primitives
+    /// (indices into the bounds) in `slots`, exactly its items long, which `slots`
+    /// (exactly [`Plan::items`] long) is cut into.
+    pub fn finish<S: LeafSlots>(self, slots: S, leaf: impl Fn(&[u32], S) + Sync) -> Result<Bvh4, TooLarge> {
+        let Plan { tree, order } = self;
+        let layout = Layout { order: &order, leaf };
+        let mut nodes = vec![Node4::EMPTY; tree.as_ref().map_or(1, |tree| tree.nodes4().max(1)) as usize];
+        match &tree {
+            None => {}
+            Some(Tree::Leaf { bounds, first, count, items }) => {
+                layout.store(*first, *count, slots);
+                nodes[0].set(0, bounds, leaf_ref(0, *items));
+            }
+            Some(inner) => layout.collapse(inner, &mut nodes, 0, slots, 0),
+        }
+        if let Some(tree) = tree {
+            tree.drop_in_parallel();
+        }
+        let mut bvh = Bvh4 { nodes, stack_need: 0 };
+        bvh.stack_need = 3 * bvh.stats().depth + 1;
+        if bvh.stack_need > STACK {
+            return Err(TooLarge);
+        }
+        Ok(bvh)
+    }
+}
+
+/// The reference to a leaf of `items` items starting at item `first`.
+fn leaf_ref(first: u32, items: u32) -> u32 {
+    debug_assert!((1..=MAX_LEAF_ITEMS).contains(&items));
+    LEAF | (first << COUNT_BITS) | (items - 1)
+}
+
+/// What every subtree's layout shares: the build order and the caller's leaf store.
+struct Layout<'o, F> {
+    order: &'o [u32],
+    leaf: F,
+}
+
+/// An inner subtree waiting for its layout: its tree, nodes, first node's index,
+/// item slots and first item's index.
+type Pending<'t, 'n, S> = (&'t Tree, &'n mut [Node4], u32, S, u32);
+
+impl<F> Layout<'_, F> {
+    fn store<S: LeafSlots>(&self, first: u32, count: u32, slots: S)
+    where
+        F: Fn(&[u32], S),
+    {
+        (self.leaf)(&self.order[first as usize..(first + count) as usize], slots);
+    }
+
+    /// Writes the 4-wide node for the binary inner node `tree` into `nodes[0]`
+    /// (index `base`) and its subtrees after it; `nodes` is exactly `tree.nodes4()`
+    /// long and `slots` exactly `tree.items()`, the first at index `first_item`.
+    fn collapse<S: LeafSlots>(&self, tree: &Tree, nodes: &mut [Node4], base: u32, slots: S, first_item: u32)
+    where
+        F: Fn(&[u32], S) + Sync,
+    {
+        let Tree::Inner { children, items, .. } = tree else { return };
+        let Some((node, mut rest)) = nodes.split_first_mut() else { return };
+        let (kids, len) = Tree::four_children(children);
+        let (mut next_node, mut next_item, mut slots) = (base + 1, first_item, slots);
+        let mut pending: [Option<Pending<'_, '_, S>>; 4] = [None, None, None, None];
+        for (slot, kid) in kids[..len].iter().enumerate() {
+            let (mine, others) = slots.split_at(kid.items() as usize);
+            slots = others;
+            match kid {
+                Tree::Leaf { bounds, first, count, items } => {
+                    self.store(*first, *count, mine);
+                    node.set(slot, bounds, leaf_ref(next_item, *items));
+                }
+                Tree::Inner { bounds, nodes4, .. } => {
+                    let (kid_nodes, others) = std::mem::take(&mut rest).split_at_mut(*nodes4 as usize);
+                    rest = others;
+                    node.set(slot, bounds, next_node);
+                    pending[slot] = Some((kid, kid_nodes, next_node, mine, next_item));
+                    next_node += nodes4;
+                }
+            }
+            next_item += kid.items();
+        }
+        let lay_out = |(kid, kid_nodes, kid_base, kid_slots, kid_first): Pending<'_, '_, S>| {
+            self.collapse(kid, kid_nodes, kid_base, kid_slots, kid_first)
+        };
+        if *items >= PARALLEL_ITEMS {
+            pending.into_par_iter().flatten().for_each(lay_out);
+        } else {
+            pending.into_iter().flatten().for_each(lay_out);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
