@@ -8,6 +8,7 @@
 
 use crate::geometry::Aabb;
 use glam::Vec3A;
+use partition::{median_split, partition};
 use rayon::prelude::*;
 
 /// Most centroid bins per axis.
@@ -271,7 +272,7 @@ impl Binner {
         // 10M triangles. The same bins for every input, so the same tree.
         let last = Vec3A::splat((self.count - 1) as f32);
         let position = ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(last);
-        position.to_array().map(|x| x as u32 as usize)
+        truncate(position).map(|bin| bin as usize % BINS)
     }
 
     fn fill(&self, items: &[Aabb]) -> Bins {
@@ -284,6 +285,21 @@ impl Binner {
         }
         bins
     }
+}
+
+/// `x`'s lanes, each in `0..BINS` (not NaN), truncated to integers: one `cvttps2dq`
+/// on x86-64 where three `as` casts each check for NaN and saturation, which the
+/// compiler cannot see are impossible here (a fifth of the build's time); the same
+/// values either way.
+#[inline(always)]
+fn truncate(x: Vec3A) -> [u32; 3] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let [a, b, c, _] = <[i32; 4]>::from(safe_arch::truncate_m128_to_m128i(safe_arch::m128(x.into())));
+        [a as u32, b as u32, c as u32]
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    x.to_array().map(|x| x as u32)
 }
 
 /// Partitions `items` by the cheapest binned-SAH split and returns the split point and
@@ -349,44 +365,6 @@ fn cheapest_plane(bins: &Bins, count: usize, extent: &Vec3A, costs: &Costs) -> O
     best
 }
 
-/// Splits in half at the median centroid of the widest centroid axis.
-fn median_split(items: &mut Items<'_>, centroids: &Aabb) -> usize {
-    let n = items.len();
-    let extent = centroids.max - centroids.min;
-    let axis = if extent.x >= extent.y && extent.x >= extent.z {
-        0
-    } else if extent.y >= extent.z {
-        1
-    } else {
-        2
-    };
-    // Select on (box, id) pairs, then write both back: the same order as selecting the
-    // items themselves.
-    let mut pairs: Vec<(Aabb, u32)> = items.boxes.iter().copied().zip(items.ids.iter().copied()).collect();
-    pairs.select_nth_unstable_by(n / 2, |a, b| a.0.center()[axis].total_cmp(&b.0.center()[axis]));
-    for (i, (b, id)) in pairs.into_iter().enumerate() {
-        items.boxes[i] = b;
-        items.ids[i] = id;
-    }
-    n / 2
-}
-
-/// Moves the items for which `left` holds to the front (in their order; the others'
-/// order is the swaps'), measuring both sides' extents on the way.
-fn partition(items: &mut Items<'_>, left: impl Fn(&Aabb) -> bool) -> (usize, Extent, Extent) {
-    let (mut mid, mut l, mut r) = (0, Extent::EMPTY, Extent::EMPTY);
-    for i in 0..items.len() {
-        let item = items.boxes[i];
-        if left(&item) {
-            l = l.add(&item);
-            items.swap(i, mid);
-            mid += 1;
-        } else {
-            r = r.add(&item);
-        }
-    }
-    (mid, l, r)
-}
-
+mod partition;
 #[cfg(test)]
 mod tests;
