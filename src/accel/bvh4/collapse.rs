@@ -60,19 +60,20 @@ impl Plan {
         let Plan { tree, order } = self;
         let layout = Layout { order: &order, leaf };
         let mut nodes = vec![Node4::EMPTY; tree.as_ref().map_or(1, |tree| tree.nodes4().max(1)) as usize];
-        match &tree {
-            None => {}
+        let depth = match &tree {
+            None => 1,
             Some(Tree::Leaf { bounds, first, count, items }) => {
                 layout.store(*first, *count, slots);
                 nodes[0].set(0, bounds, leaf_ref(0, *items));
+                1
             }
             Some(inner) => layout.collapse(inner, &mut nodes, 0, slots, 0),
-        }
+        };
         if let Some(tree) = tree {
             tree.drop_in_parallel();
         }
-        let mut bvh = Bvh4 { nodes, stack_need: 0 };
-        bvh.stack_need = 3 * bvh.stats().depth + 1;
+        let bvh = Bvh4 { nodes, stack_need: 3 * depth + 1 };
+        debug_assert_eq!(bvh.stats().depth, depth);
         if bvh.stack_need > STACK {
             return Err(TooLarge);
         }
@@ -107,12 +108,13 @@ impl<F> Layout<'_, F> {
     /// Writes the 4-wide node for the binary inner node `tree` into `nodes[0]`
     /// (index `base`) and its subtrees after it; `nodes` is exactly `tree.nodes4()`
     /// long and `slots` exactly `tree.items()`, the first at index `first_item`.
-    fn collapse<S: LeafSlots>(&self, tree: &Tree, nodes: &mut [Node4], base: u32, slots: S, first_item: u32)
+    /// Returns the subtree's depth in 4-wide nodes (the traversal stack's bound).
+    fn collapse<S: LeafSlots>(&self, tree: &Tree, nodes: &mut [Node4], base: u32, slots: S, first_item: u32) -> usize
     where
         F: Fn(&[u32], S) + Sync,
     {
-        let Tree::Inner { children, items, .. } = tree else { return };
-        let Some((node, mut rest)) = nodes.split_first_mut() else { return };
+        let Tree::Inner { children, items, .. } = tree else { return 0 };
+        let Some((node, mut rest)) = nodes.split_first_mut() else { return 0 };
         let (kids, len) = Tree::four_children(children);
         let (mut next_node, mut next_item, mut slots) = (base + 1, first_item, slots);
         let mut pending: [Option<Pending<'_, '_, S>>; 4] = [None, None, None, None];
@@ -137,11 +139,12 @@ impl<F> Layout<'_, F> {
         let lay_out = |(kid, kid_nodes, kid_base, kid_slots, kid_first): Pending<'_, '_, S>| {
             self.collapse(kid, kid_nodes, kid_base, kid_slots, kid_first)
         };
-        if *items >= PARALLEL_ITEMS {
-            pending.into_par_iter().flatten().for_each(lay_out);
+        let deepest = if *items >= PARALLEL_ITEMS {
+            pending.into_par_iter().flatten().map(lay_out).max()
         } else {
-            pending.into_iter().flatten().for_each(lay_out);
-        }
+            pending.into_iter().flatten().map(lay_out).max()
+        };
+        1 + deepest.unwrap_or(0)
     }
 }
 

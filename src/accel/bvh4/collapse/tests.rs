@@ -105,6 +105,7 @@ fn the_parallel_layout_is_the_serial_depth_first_one_on_any_thread_count() {
             });
             assert_eq!(node_bits(&bvh.nodes), node_bits(&nodes), "{n} boxes, {threads} threads: nodes");
             assert_eq!(laid_out, items, "{n} boxes, {threads} threads: leaf items");
+            assert_eq!(bvh.stack_need, 3 * bvh.stats().depth + 1, "{n} boxes: the depth the layout counted");
         }
     }
 }
