@@ -247,16 +247,20 @@ fn rgb_rows(film: &Film, aov: Aov, mapping: PreviewMapping, bounds: &[[f32; 3]; 
     let Some(plane) = film.plane(aov) else { return Vec::new() };
     let channels = aov.channels().len();
     let mut rgb = Vec::with_capacity(film.width as usize * film.height as usize * 3);
+    let scale = match mapping {
+        PreviewMapping::Tonemap(tm) => tm.exposure_scale(),
+        _ => 1.0,
+    };
     for (i, px) in plane.data.chunks_exact(channels).enumerate() {
         let bytes = match mapping {
             PreviewMapping::Tonemap(tm) if aov == Aov::Beauty => {
-                tm.map(film.over_background(i).unwrap_or([px[0], px[1], px[2]]))
+                tm.map_scaled(film.over_background(i).unwrap_or([px[0], px[1], px[2]]), scale)
             }
             PreviewMapping::Tonemap(tm) => {
                 if channels >= 3 {
-                    tm.map([px[0], px[1], px[2]])
+                    tm.map_scaled([px[0], px[1], px[2]], scale)
                 } else {
-                    [tm.map_grey(px[0]); 3]
+                    [tm.map_scaled([px[0]; 3], scale)[0]; 3]
                 }
             }
             PreviewMapping::NormalSigned => Tonemap::course().map([px[0], px[1], px[2]].map(|n| (n + 1.0) * 0.5)),

@@ -84,14 +84,30 @@ impl Tonemap {
     /// Exposure, operator and transfer: the code values in [0, 1] before
     /// quantising (NaN passes through and quantises to 0).
     pub fn encode(&self, rgb: [f32; 3]) -> [f32; 3] {
-        let scale = libm::exp2f(self.exposure);
+        self.encode_scaled(rgb, self.exposure_scale())
+    }
+
+    /// `2^exposure`, the factor [`Tonemap::encode`] multiplies by: an image computes it
+    /// once and maps its pixels with [`Tonemap::map_scaled`] (`exp2f` per pixel was a
+    /// tenth of writing a small TGA). Exactly 1 for no exposure, as `exp2f(0)` is.
+    pub fn exposure_scale(&self) -> f32 {
+        if self.exposure == 0.0 { 1.0 } else { libm::exp2f(self.exposure) }
+    }
+
+    /// [`Tonemap::encode`] with the exposure's factor given.
+    pub fn encode_scaled(&self, rgb: [f32; 3], scale: f32) -> [f32; 3] {
         let exposed = rgb.map(|c| c * scale);
         self.operator.apply(exposed).map(|c| self.transfer.encode(curves::clamp01(c)))
     }
 
     /// One linear RGB pixel to bytes.
     pub fn map(&self, rgb: [f32; 3]) -> [u8; 3] {
-        self.encode(rgb).map(|c| self.quantise.quantise(c))
+        self.map_scaled(rgb, self.exposure_scale())
+    }
+
+    /// [`Tonemap::map`] with the exposure's factor given ([`Tonemap::exposure_scale`]).
+    pub fn map_scaled(&self, rgb: [f32; 3], scale: f32) -> [u8; 3] {
+        self.encode_scaled(rgb, scale).map(|c| self.quantise.quantise(c))
     }
 
     /// A grey value (a single-channel pass) to a byte, as `map([v; 3])`.
@@ -232,6 +248,17 @@ impl fmt::Display for Quantise {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_exposure_scales_by_exactly_what_exp2f_gives() {
+        // The fast path for no exposure must be the bits `exp2f(0)` gave before it.
+        assert_eq!(libm::exp2f(std::hint::black_box(0.0)).to_bits(), 1.0f32.to_bits());
+        assert_eq!(libm::exp2f(std::hint::black_box(-0.0)).to_bits(), 1.0f32.to_bits());
+        for exposure in [0.0, -0.0, 0.5, -2.0, 3.25] {
+            let tm = Tonemap { exposure, operator: Operator::Reinhard, ..Tonemap::course() };
+            assert_eq!(tm.exposure_scale().to_bits(), libm::exp2f(exposure).to_bits(), "{exposure}");
+        }
+    }
 
     #[test]
     fn course_is_byte_exact_with_the_cast() {
