@@ -65,6 +65,9 @@ def main():
     parser.add_argument("--mesh", action="append", required=True)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--packets", action="store_true",
+                        help="also trace our primary rays in packets of 16 (as renders trace camera rays), "
+                             "against Embree's single rays")
     args = parser.parse_args()
     os.makedirs(args.dir, exist_ok=True)
     # (mesh, rays kind, query, threads) -> {"ours": [...], "embree": [...]} of JSON reports
@@ -84,6 +87,15 @@ def main():
                         kind = "primary" if r["rays_file"].endswith("primary.bin") else "random"
                         key = (name, kind, r["query"], threads)
                         runs.setdefault(key, {}).setdefault(tracer, []).append(r)
+                if args.packets:
+                    packed = sh([args.ours, "bench", "rays", "--mesh", mesh, "--rays", rays[0], "--both", "--packets",
+                                 "--threads", str(threads), "--json"])
+                    for r in packed:
+                        key = (name, "primary in packets", r["query"], threads)
+                        runs.setdefault(key, {}).setdefault("ours", []).append(r)
+                        single = next(e for e in embree if e["rays_file"] == r["rays_file"] and e["query"] == r["query"])
+                        runs[key].setdefault("embree", []).append(single)
+                    ours += packed
                 for r in ours + embree:
                     print(json.dumps(r), file=sys.stderr, flush=True)
     print("| mesh | rays, query | threads | ours Mrays/s | Embree Mrays/s | ratio | ratio by CPU time | hits ours / Embree |")

@@ -289,7 +289,7 @@ impl Binner {
 
 /// `x`'s lanes, each in `0..BINS` (not NaN), truncated to integers: one `cvttps2dq`
 /// on x86-64 where three `as` casts each check for NaN and saturation, which the
-/// compiler cannot see are impossible here (a fifth of the build's time); the same
+/// compiler cannot see are impossible here (5–9 % of a one-thread 1M build); the same
 /// values either way.
 #[inline(always)]
 fn truncate(x: Vec3A) -> [u32; 3] {
