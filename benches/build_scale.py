@@ -15,21 +15,10 @@ run by CI (it needs Embree).
 """
 
 import argparse
-import json
 import os
-import statistics
 import subprocess
 
-from scale import REPO, prepare
-
-
-def report(cmd):
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return next(json.loads(line) for line in out.splitlines() if line.startswith("{"))
-
-
-def fmt(values, digits=2):
-    return f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})"
+from scale import fmt, prepare, sh
 
 
 def main():
@@ -58,25 +47,26 @@ def main():
     for _ in range(args.rounds):
         for name, mesh, few in meshes:
             for label, binary in ours:
-                r = report([binary, "bench", "rays", "--mesh", mesh, "--rays", few, "--threads", threads,
-                            "--json", "--passes", "1"])
+                r = sh([binary, "bench", "rays", "--mesh", mesh, "--rays", few, "--threads", threads,
+                        "--json", "--passes", "1"])[0]
                 builds.setdefault((name, label), []).append(r["build_seconds"])
-            r = report([args.embree, mesh, few, "--threads", threads, "--build-threads", threads])
+            r = sh([args.embree, mesh, few, "--threads", threads, "--build-threads", threads])[0]
             builds.setdefault((name, "Embree"), []).append(r["build_seconds"])
     labels = [label for label, _ in ours]
-    head = " | ".join(f"{label} s | {label} / Embree" for label in labels)
-    rel = " | ".join(f"{label} / {labels[0]}" for label in labels[1:])
-    print(f"| mesh ({threads} threads) | Embree s | {head} | {rel} |".replace(" |  |", " |"))
-    print("|---" * (2 + 2 * len(labels) + len(labels) - 1) + "|")
+    head = [f"mesh ({threads} threads)", "Embree s"]
+    head += sum(([f"{label} s", f"{label} / Embree"] for label in labels), [])
+    head += [f"{label} / {labels[0]}" for label in labels[1:]]
+    print("| " + " | ".join(head) + " |")
+    print("|---" * len(head) + "|")
     for name, _, _ in meshes:
         embree = builds[(name, "Embree")]
-        cells = [fmt(embree, 3)]
+        base = builds[(name, labels[0])]
+        cells = [name, fmt(embree, 3)]
         for label in labels:
             mine = builds[(name, label)]
-            cells += [fmt(mine, 3), fmt([m / e for m, e in zip(mine, embree)])]
-        base = builds[(name, labels[0])]
-        cells += [fmt([m / b for m, b in zip(builds[(name, label)], base)]) for label in labels[1:]]
-        print(f"| {name} | " + " | ".join(cells) + " |")
+            cells += [fmt(mine, 3), fmt([m / e for m, e in zip(mine, embree)], 2)]
+        cells += [fmt([m / b for m, b in zip(builds[(name, label)], base)], 2) for label in labels[1:]]
+        print("| " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -260,7 +260,7 @@ fn rgb_rows(film: &Film, aov: Aov, mapping: PreviewMapping, bounds: &[[f32; 3]; 
                 if channels >= 3 {
                     tm.map_scaled([px[0], px[1], px[2]], scale)
                 } else {
-                    [tm.map_scaled([px[0]; 3], scale)[0]; 3]
+                    [tm.map_grey_scaled(px[0], scale); 3]
                 }
             }
             PreviewMapping::NormalSigned => Tonemap::course().map([px[0], px[1], px[2]].map(|n| (n + 1.0) * 0.5)),

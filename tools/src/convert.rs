@@ -120,9 +120,10 @@ pub fn to_ldr(image: &Image, tonemap: &Tonemap, remap: Remap) -> Result<Ldr, Err
     let n = image.width * image.height;
     let channels = if alpha.is_some() { 4 } else { 3 };
     let mut bytes = Vec::with_capacity(n * channels);
+    let scale = tonemap.exposure_scale();
     for i in 0..n {
         let px = [rgb[0][i], rgb[1][i], rgb[2][i]].map(|v| remap.apply(v));
-        bytes.extend_from_slice(&tonemap.map(px));
+        bytes.extend_from_slice(&tonemap.map_scaled(px, scale));
         if let Some(a) = alpha {
             bytes.push(tonemap.quantise.quantise(curves::clamp01(a[i])));
         }

@@ -112,7 +112,12 @@ impl Tonemap {
 
     /// A grey value (a single-channel pass) to a byte, as `map([v; 3])`.
     pub fn map_grey(&self, v: f32) -> u8 {
-        self.map([v; 3])[0]
+        self.map_grey_scaled(v, self.exposure_scale())
+    }
+
+    /// [`Tonemap::map_grey`] with the exposure's factor given.
+    pub fn map_grey_scaled(&self, v: f32, scale: f32) -> u8 {
+        self.map_scaled([v; 3], scale)[0]
     }
 }
 
