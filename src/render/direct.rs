@@ -2,7 +2,7 @@
 //! gives the splatting path's bits (a lone sample of weight 1 is stored as is) at a
 //! fraction of the memory and bookkeeping, which dominate small course scenes.
 
-use super::{BAND_ROWS, BandTally, Frame, traced_packet};
+use super::{BAND_ROWS, BandTally, CAMERA_TILE, Frame, traced_packet};
 use crate::accel::PACKET;
 use crate::film::sample::Sample;
 use crate::film::{self, Film, Strip};
@@ -35,18 +35,20 @@ impl Frame<'_> {
         let mut film = Film::with_spec(width, rows.len() as u32, self.spec);
         film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
             let mut tally = BandTally::new(&self.integrator);
-            for r in 0..band.rows {
-                // The camera's y runs bottom to top.
-                let y = height - 1 - (rows.start + band.first_row + r);
-                // Camera rays of a row in packets: neighbours share most of the tree.
-                let mut samples = [Sample::default(); PACKET];
-                for first in (0..width).step_by(PACKET) {
-                    let xs = first..(first + PACKET as u32).min(width);
-                    let point = |x: u32| ((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32);
-                    let n = traced_packet(&self.integrator, xs.clone().map(point), &mut tally, &mut samples);
-                    for (x, sample) in xs.zip(&samples[..n]) {
-                        band.store((r * width + x) as usize, sample);
-                    }
+            let mut samples = [Sample::default(); PACKET];
+            let [tile_columns, _] = CAMERA_TILE;
+            for first in (0..width).step_by(tile_columns as usize) {
+                let columns = first..(first + tile_columns).min(width);
+                // (column, row in the band), row by row within the tile.
+                let pixels = (0..band.rows).flat_map(|r| columns.clone().map(move |x| (x, r)));
+                let point = |(x, r): (u32, u32)| {
+                    // The camera's y runs bottom to top.
+                    let y = height - 1 - (rows.start + band.first_row + r);
+                    ((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32)
+                };
+                let n = traced_packet(&self.integrator, pixels.clone().map(point), &mut tally, &mut samples);
+                for ((x, r), sample) in pixels.zip(&samples[..n]) {
+                    band.store((r * width + x) as usize, sample);
                 }
             }
             self.tally(tally, band.rows as usize);

@@ -135,7 +135,8 @@ fn bvh_matches_a_linear_scan_of_its_own_slots() {
 }
 
 /// Rays traced in packets find the same hits, bit for bit (distance, barycentrics,
-/// triangle), and the same occlusion as one by one: camera row strips, rays from one
+/// triangle), and the same occlusion as one by one: camera row strips and 4 × 4 camera
+/// tiles (as renders trace them), rays from one
 /// origin in a cone (a light's shadow rays reversed), rays from spread origins towards
 /// one point (shadow rays to a light), mixed random rays (no common signs: traced one by
 /// one inside), and intervals cut short.
@@ -147,14 +148,19 @@ fn packets_match_single_rays_bit_for_bit() {
     let sphere = make::bounding_sphere(&triangles);
     let set = Triangles::new(&triangles).unwrap();
     let primary: Vec<Ray> = make::primary(sphere).into_iter().skip(400_000).take(40_000).collect();
+    let tiles = trace::in_tiles(&primary, make::PRIMARY_SIZE as usize).unwrap();
     let random = make::random(sphere, 8000, 3);
     let light = glam::Vec3A::new(0.3, 2.0, 1.0) * sphere.1 as f32 + sphere.0.as_vec3a();
     let to_light: Vec<Ray> = random.iter().map(|r| Ray::new(r.origin, (light - r.origin).normalize())).collect();
     let from_light: Vec<Ray> = random.iter().map(|r| Ray::new(light, (r.origin - light).normalize())).collect();
     let mut packets_traced = 0;
-    for (name, rays) in
-        [("primary", &primary), ("random", &random), ("to light", &to_light), ("from light", &from_light)]
-    {
+    for (name, rays) in [
+        ("primary", &primary),
+        ("tiles", &tiles),
+        ("random", &random),
+        ("to light", &to_light),
+        ("from light", &from_light),
+    ] {
         for (p, packet) in rays.chunks(PACKET).enumerate() {
             for t_max in [f32::INFINITY, sphere.1 as f32 * 2.0] {
                 let mut found: [Option<TriangleSlotHit>; PACKET] = [None; PACKET];
@@ -186,25 +192,60 @@ fn packets_match_single_rays_bit_for_bit() {
     assert!(hits > 5000, "{hits} primary hits");
 }
 
+/// The benchmark's tiles are the renders' camera tiles: every ray once, tile by tile
+/// from the top left, each tile's pixels row by row, edge tiles cut to the image.
+#[test]
+fn ray_files_reorder_into_camera_tiles() {
+    use raytracer::render::CAMERA_TILE;
+    let (width, height) = (6usize, 5usize);
+    // Each ray's origin says which pixel it is.
+    let rays: Vec<Ray> = (0..width * height)
+        .map(|i| Ray::new(glam::Vec3A::new((i % width) as f32, (i / width) as f32, 0.0), glam::Vec3A::Z))
+        .collect();
+    let tiled = trace::in_tiles(&rays, width).unwrap();
+    let pixels: Vec<(u32, u32)> = tiled.iter().map(|r| (r.origin.x as u32, r.origin.y as u32)).collect();
+    let [columns, rows] = CAMERA_TILE;
+    assert_eq!((columns, rows), (4, 4));
+    let mut expected = Vec::new();
+    for (left, top) in [(0, 0), (4, 0), (0, 4), (4, 4)] {
+        for y in top..(top + rows).min(height as u32) {
+            for x in left..(left + columns).min(width as u32) {
+                expected.push((x, y));
+            }
+        }
+    }
+    assert_eq!(pixels, expected);
+    assert_eq!(&pixels[..4], &[(0, 0), (1, 0), (2, 0), (3, 0)]);
+    assert_eq!(pixels[4], (0, 1), "the first packet is the top-left 4 × 4 tile");
+    assert!(trace::in_tiles(&rays, 7).is_none(), "30 rays are not whole rows of 7");
+}
+
 /// Camera rays traced as packets through a whole world (triangles as a packet,
 /// spheres and planes ray by ray) get `World::intersect`'s answer, bit for bit, on
 /// every course scene (orthographic and perspective cameras, meshes, instanced
-/// spheres, planes), including a last packet shorter than 16 rays.
+/// spheres, planes), in row strips of 16 and in the renders' 4 × 4 tiles, including
+/// packets cut short at the image's edges.
 #[test]
 fn world_packets_match_single_rays_on_every_course_scene() {
     use raytracer::accel::PACKET;
     let (width, height) = (53u32, 21u32);
     let mut checked = 0usize;
+    let tile_shapes = [[PACKET as u32, 1], raytracer::render::CAMERA_TILE];
     for scene in course_scenes() {
         let desc = raytracer::scene::load(&scene).unwrap_or_else(|e| panic!("{e}"));
         let world = raytracer::world::World::build(&desc, width, height).unwrap();
-        for y in 0..height {
-            for first in (0..width).step_by(PACKET) {
-                let xs = first..(first + PACKET as u32).min(width);
-                let (rays, t_min): (Vec<Ray>, Vec<f32>) = xs
-                    .clone()
-                    .map(|x| world.camera.generate((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32))
+        for [columns, rows] in tile_shapes {
+            for (top, left) in (0..height)
+                .step_by(rows as usize)
+                .flat_map(|y| (0..width).step_by(columns as usize).map(move |x| (y, x)))
+            {
+                let (rays, t_min): (Vec<Ray>, Vec<f32>) = (top..(top + rows).min(height))
+                    .flat_map(|y| (left..(left + columns).min(width)).map(move |x| (x, y)))
+                    .map(|(x, y)| {
+                        world.camera.generate((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32)
+                    })
                     .unzip();
+                assert!(rays.len() <= PACKET);
                 let mut packet = vec![None; rays.len()];
                 world.intersect_packet(&rays, t_min[0], f32::INFINITY, &mut packet);
                 for (ray, got) in rays.iter().zip(&packet) {
@@ -219,7 +260,7 @@ fn world_packets_match_single_rays_on_every_course_scene() {
                             )
                         })
                     };
-                    assert_eq!(bits(got), bits(&want), "{}: pixel row {y}", scene.display());
+                    assert_eq!(bits(got), bits(&want), "{}: tile {columns}×{rows} at ({left}, {top})", scene.display());
                     checked += usize::from(want.is_some());
                 }
             }

@@ -42,6 +42,11 @@ pub enum BenchCommand {
         /// the primary camera).
         #[arg(long)]
         packets: bool,
+        /// With --packets: the file holds the rows of an image this many pixels wide
+        /// (the primary camera's: 1000), and each packet is one of its tiles of 4 × 4
+        /// pixels, as renders trace camera rays.
+        #[arg(long, value_name = "WIDTH", requires = "packets")]
+        tiles: Option<usize>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -99,13 +104,13 @@ const MAX_RANDOM_RAYS: usize = 100_000_000;
 /// Runs a benchmark subcommand.
 pub fn run(command: BenchCommand) -> Result<()> {
     match command {
-        BenchCommand::Rays { mesh, rays, occluded, both, packets, threads, json, passes } => {
+        BenchCommand::Rays { mesh, rays, occluded, both, packets, tiles, threads, json, passes } => {
             let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             if threads == 0 || passes == 0 {
                 return Err(Error::usage("--threads/--passes", "must be at least 1"));
             }
             let queries: &[bool] = if both { &[false, true] } else { &[occluded] };
-            let plan = trace::Plan { rays: &rays, queries, threads, passes, packets };
+            let plan = trace::Plan { rays: &rays, queries, threads, passes, packets, tiles };
             for report in trace::run(&mesh, &plan)? {
                 if json {
                     println!("{}", trace::to_json(&report, &mesh));
@@ -143,6 +148,8 @@ pub fn run(command: BenchCommand) -> Result<()> {
 fn print_report(report: &trace::Report, mesh: &std::path::Path) {
     let query = match (report.occluded, report.packets) {
         (false, false) => "closest hit",
+        (false, true) if report.tiles.is_some() => "closest hit, packets of 4 × 4 pixels",
+        (true, true) if report.tiles.is_some() => "occluded (any hit), packets of 4 × 4 pixels",
         (false, true) => "closest hit, packets",
         (true, false) => "occluded (any hit)",
         (true, true) => "occluded (any hit), packets",

@@ -8,6 +8,7 @@ use super::rayfile;
 use crate::accel::{BvhStats, PACKET, Triangles};
 use crate::error::{Error, Result};
 use crate::geometry::{Ray, Triangle};
+use crate::render::CAMERA_TILE;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -31,6 +32,8 @@ pub struct Report {
     pub occluded: bool,
     /// Traced in packets.
     pub packets: bool,
+    /// The image width whose 4 × 4 tiles the packets were, if they were tiles.
+    pub tiles: Option<usize>,
     /// Worker threads.
     pub threads: usize,
     /// Seconds to load the OBJ (parse and drop zero-area triangles).
@@ -120,6 +123,8 @@ pub struct Plan<'a> {
     pub passes: usize,
     /// Trace consecutive rays of the file in packets of [`PACKET`].
     pub packets: bool,
+    /// Packets are the camera tiles of an image this wide instead of consecutive rays.
+    pub tiles: Option<usize>,
 }
 
 /// Loads `mesh_path` and builds its BVH once, then traces the plan: one report per ray
@@ -141,7 +146,12 @@ pub fn run(mesh_path: &Path, plan: &Plan<'_>) -> Result<Vec<Report>> {
         let build_cpu_seconds = cpu_seconds() - cpu;
         let mut reports = Vec::new();
         for rays_file in plan.rays {
-            let rays = rayfile::read(rays_file)?;
+            let mut rays = rayfile::read(rays_file)?;
+            if let Some(width) = plan.tiles {
+                rays = in_tiles(&rays, width).ok_or_else(|| {
+                    Error::usage("--tiles", format!("{} rays are not whole rows {width} wide", rays.len()))
+                })?;
+            }
             for &occluded in plan.queries {
                 let (hits, sum_t) = trace_with(&set, &rays, occluded, plan.packets);
                 let (mut pass_seconds, mut pass_cpu_seconds) = (Vec::new(), Vec::new());
@@ -157,6 +167,7 @@ pub fn run(mesh_path: &Path, plan: &Plan<'_>) -> Result<Vec<Report>> {
                     rays: rays.len(),
                     occluded,
                     packets: plan.packets,
+                    tiles: plan.tiles,
                     threads,
                     load_seconds,
                     build_seconds,
@@ -172,6 +183,26 @@ pub fn run(mesh_path: &Path, plan: &Plan<'_>) -> Result<Vec<Report>> {
         }
         Ok(reports)
     })
+}
+
+/// `rays`, the rows of an image `width` wide, reordered tile by tile as renders trace
+/// camera rays ([`CAMERA_TILE`]; each tile's pixels row by row), so that consecutive
+/// packets are tiles; `None` unless the rays are whole rows.
+pub fn in_tiles(rays: &[Ray], width: usize) -> Option<Vec<Ray>> {
+    if width == 0 || rays.len() % width != 0 {
+        return None;
+    }
+    let [columns, rows] = CAMERA_TILE.map(|n| n as usize);
+    let height = rays.len() / width;
+    let mut tiled = Vec::with_capacity(rays.len());
+    for top in (0..height).step_by(rows) {
+        for left in (0..width).step_by(columns) {
+            for y in top..(top + rows).min(height) {
+                tiled.extend_from_slice(&rays[y * width + left..y * width + (left + columns).min(width)]);
+            }
+        }
+    }
+    Some(tiled)
 }
 
 /// One pass, ray by ray or in packets of consecutive rays.
@@ -232,10 +263,11 @@ pub fn to_json(report: &Report, mesh: &Path) -> String {
     });
     let passes: Vec<String> = report.pass_seconds.iter().map(|s| format!("{s:.6}")).collect();
     format!(
-        r#"{{"mesh":{:?},"rays_file":{:?},"packets":{},"query":"{}","triangles":{},"rays":{},"threads":{},"load_seconds":{:.6},"build_seconds":{:.6},"build_cpu_seconds":{:.6},"bvh":{},"bvh_bytes":{},"pass_seconds":[{}],"median_seconds":{:.6},"median_cpu_seconds":{:.6},"mrays_per_second":{:.3},"hits":{},"sum_t":{:.6}}}"#,
+        r#"{{"mesh":{:?},"rays_file":{:?},"packets":{},"tiles":{},"query":"{}","triangles":{},"rays":{},"threads":{},"load_seconds":{:.6},"build_seconds":{:.6},"build_cpu_seconds":{:.6},"bvh":{},"bvh_bytes":{},"pass_seconds":[{}],"median_seconds":{:.6},"median_cpu_seconds":{:.6},"mrays_per_second":{:.3},"hits":{},"sum_t":{:.6}}}"#,
         mesh.display().to_string(),
         report.rays_file.display().to_string(),
         report.packets,
+        report.tiles.map_or("null".to_string(), |width| width.to_string()),
         if report.occluded { "occluded" } else { "closest" },
         report.triangles,
         report.rays,
