@@ -189,7 +189,7 @@ pub fn run(mesh_path: &Path, plan: &Plan<'_>) -> Result<Vec<Report>> {
 /// camera rays ([`CAMERA_TILE`]; each tile's pixels row by row), so that consecutive
 /// packets are tiles; `None` unless the rays are whole rows.
 pub fn in_tiles(rays: &[Ray], width: usize) -> Option<Vec<Ray>> {
-    if width == 0 || rays.len() % width != 0 {
+    if width == 0 || !rays.len().is_multiple_of(width) {
         return None;
     }
     let [columns, rows] = CAMERA_TILE.map(|n| n as usize);
