@@ -66,8 +66,8 @@ def main():
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--packets", action="store_true",
-                        help="also trace our primary rays in packets of 16 (as renders trace camera rays), "
-                             "against Embree's single rays")
+                        help="also trace our primary rays in packets, tiles of 4 x 4 pixels of the 1000-wide "
+                             "camera image (as renders trace camera rays), against Embree's single rays")
     args = parser.parse_args()
     os.makedirs(args.dir, exist_ok=True)
     # (mesh, rays kind, query, threads) -> {"ours": [...], "embree": [...]} of JSON reports
@@ -89,7 +89,7 @@ def main():
                         runs.setdefault(key, {}).setdefault(tracer, []).append(r)
                 if args.packets:
                     packed = sh([args.ours, "bench", "rays", "--mesh", mesh, "--rays", rays[0], "--both", "--packets",
-                                 "--threads", str(threads), "--json"])
+                                 "--tiles", "1000", "--threads", str(threads), "--json"])
                     for r in packed:
                         key = (name, "primary in packets", r["query"], threads)
                         runs.setdefault(key, {}).setdefault("ours", []).append(r)
