@@ -173,16 +173,21 @@ impl Triangles {
             }
             return;
         };
-        let mut leaves = ClosestPacket(std::array::from_fn(|i| Closest {
-            blocks: &self.blocks,
-            sources: &self.sources,
-            pre: RayPre4::new(&rays[i.min(n - 1)]),
-            t_min,
-            best: None,
-        }));
+        let first = RayPre4::new(&rays[0]);
+        let mut leaves = ClosestPacket {
+            rays: &rays[..n],
+            leaves: std::array::from_fn(|_| Closest {
+                blocks: &self.blocks,
+                sources: &self.sources,
+                pre: first,
+                t_min,
+                best: None,
+            }),
+            ready: 1,
+        };
         let mut t_maxs = [t_max; PACKET];
         bvh.closest_packet(&packet, &boxes[..n], &mut t_maxs[..n], &mut leaves);
-        for (hit, leaf) in out.iter_mut().zip(leaves.0.iter()).take(n) {
+        for (hit, leaf) in out.iter_mut().zip(leaves.leaves.iter()).take(n) {
             *hit = leaf.best;
         }
     }
@@ -202,13 +207,12 @@ impl Triangles {
             }
             return;
         };
-        let mut leaves = AnyPacket(std::array::from_fn(|i| Any {
-            blocks: &self.blocks,
-            pre: RayPre4::new(&rays[i.min(n - 1)]),
-            t_min,
-            t_max,
-            found: None,
-        }));
+        let first = RayPre4::new(&rays[0]);
+        let mut leaves = AnyPacket {
+            rays: &rays[..n],
+            leaves: std::array::from_fn(|_| Any { blocks: &self.blocks, pre: first, t_min, t_max, found: None }),
+            ready: 1,
+        };
         out[..n].fill(false);
         bvh.any_packet(&packet, &boxes[..n], &[t_max; PACKET][..n], &mut out[..n], &mut leaves);
     }
@@ -266,23 +270,47 @@ impl Closest<'_> {
     }
 }
 
-/// The closest-hit leaf tests of a packet, one per ray.
-struct ClosestPacket<'a>([Closest<'a>; PACKET]);
+/// The closest-hit leaf tests of a packet, one per ray. A ray's triangle constants are
+/// made when it first reaches a leaf: many rays of a packet never do (they pass beside
+/// the mesh, or only their neighbours' boxes took the packet there). Measured: README,
+/// "Camera tiles".
+struct ClosestPacket<'a> {
+    rays: &'a [Ray],
+    leaves: [Closest<'a>; PACKET],
+    /// Bit i: `leaves[i].pre` is ray i's.
+    ready: u32,
+}
 
 impl PacketClosest for ClosestPacket<'_> {
     #[inline(always)]
     fn test(&mut self, ray: usize, first: u32, count: u32, t_max: f32) -> Option<f32> {
-        self.0[ray % PACKET].test(first, count, t_max)
+        let i = ray % PACKET;
+        if self.ready & (1 << i) == 0 {
+            self.leaves[i].pre = RayPre4::new(self.rays.get(i)?);
+            self.ready |= 1 << i;
+        }
+        self.leaves[i].test(first, count, t_max)
     }
 }
 
-/// The any-hit leaf tests of a packet, one per ray.
-struct AnyPacket<'a>([Any<'a>; PACKET]);
+/// The any-hit leaf tests of a packet, as [`ClosestPacket`].
+struct AnyPacket<'a> {
+    rays: &'a [Ray],
+    leaves: [Any<'a>; PACKET],
+    /// Bit i: `leaves[i].pre` is ray i's.
+    ready: u32,
+}
 
 impl PacketAny for AnyPacket<'_> {
     #[inline(always)]
     fn test(&mut self, ray: usize, first: u32, count: u32) -> bool {
-        self.0[ray % PACKET].test(first, count)
+        let i = ray % PACKET;
+        if self.ready & (1 << i) == 0 {
+            let Some(ray) = self.rays.get(i) else { return false };
+            self.leaves[i].pre = RayPre4::new(ray);
+            self.ready |= 1 << i;
+        }
+        self.leaves[i].test(first, count)
     }
 }
 
