@@ -75,15 +75,22 @@ impl BoxRay {
     /// slab test never multiplies 0 by ∞ (a NaN would silently skip a box).
     #[inline]
     pub fn new(ray: &Ray, t_min: f32) -> Self {
-        let tiny = Vec3A::splat(1e-20);
-        let inv = Vec3A::select(ray.dir.abs().cmplt(tiny), tiny.copysign(ray.dir), ray.dir).recip();
-        let negative = inv.cmplt(Vec3A::ZERO).bitmask() as usize;
+        let (inv, negative) = Self::reciprocal(ray.dir);
         BoxRay {
             origin: [Vec4::splat(ray.origin.x), Vec4::splat(ray.origin.y), Vec4::splat(ray.origin.z)],
             inv_dir: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
             near: [negative & 1, (negative >> 1) & 1, (negative >> 2) & 1],
             t_min: Vec4::splat(t_min),
         }
+    }
+
+    /// The reciprocal of `dir` as the slab test takes it, and the mask of its negative
+    /// components (bit i for axis i).
+    #[inline(always)]
+    pub(super) fn reciprocal(dir: Vec3A) -> (Vec3A, usize) {
+        let tiny = Vec3A::splat(1e-20);
+        let inv = Vec3A::select(dir.abs().cmplt(tiny), tiny.copysign(dir), dir).recip();
+        (inv, inv.cmplt(Vec3A::ZERO).bitmask() as usize)
     }
 
     /// Entry distances into the four child boxes and the mask of those that overlap

@@ -16,7 +16,8 @@
 //! they would enter boxes through different sides) are traced ray by ray by the caller.
 
 use super::bvh4::{BoxRay, Bvh4, FAR_SCALE, Node4, STACK, is_leaf, leaf_count, leaf_first};
-use glam::Vec4;
+use crate::geometry::Ray;
+use glam::{Vec3A, Vec4};
 
 /// Most rays in a packet.
 pub const PACKET: usize = 16;
@@ -32,30 +33,29 @@ pub(super) struct PacketBox {
 }
 
 impl PacketBox {
-    /// The bounds of `rays`, or `None` if they enter boxes through different sides or
-    /// start their intervals at different distances (or there are none).
-    pub(super) fn new(rays: &[BoxRay]) -> Option<PacketBox> {
+    /// The bounds of `rays` (each ray's values those of [`BoxRay::new`]), or `None` if
+    /// they enter boxes through different sides (or there are none).
+    pub(super) fn new(rays: &[Ray], t_min: f32) -> Option<PacketBox> {
         let first = rays.first()?;
-        if rays.iter().any(|r| r.near != first.near || r.t_min != first.t_min) {
-            return None;
-        }
-        let mut b = PacketBox {
-            origin_lo: first.origin,
-            origin_hi: first.origin,
-            inv_lo: first.inv_dir,
-            inv_hi: first.inv_dir,
-            near: first.near,
-            t_min: first.t_min,
-        };
+        let (inv, negative) = BoxRay::reciprocal(first.dir);
+        let (mut origin_lo, mut origin_hi, mut inv_lo, mut inv_hi) = (first.origin, first.origin, inv, inv);
         for ray in &rays[1..] {
-            for axis in 0..3 {
-                b.origin_lo[axis] = b.origin_lo[axis].min(ray.origin[axis]);
-                b.origin_hi[axis] = b.origin_hi[axis].max(ray.origin[axis]);
-                b.inv_lo[axis] = b.inv_lo[axis].min(ray.inv_dir[axis]);
-                b.inv_hi[axis] = b.inv_hi[axis].max(ray.inv_dir[axis]);
+            let (inv, other) = BoxRay::reciprocal(ray.dir);
+            if other != negative {
+                return None;
             }
+            (origin_lo, origin_hi) = (origin_lo.min(ray.origin), origin_hi.max(ray.origin));
+            (inv_lo, inv_hi) = (inv_lo.min(inv), inv_hi.max(inv));
         }
-        Some(b)
+        let splat = |v: Vec3A| [Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z)];
+        Some(PacketBox {
+            origin_lo: splat(origin_lo),
+            origin_hi: splat(origin_hi),
+            inv_lo: splat(inv_lo),
+            inv_hi: splat(inv_hi),
+            near: [negative & 1, (negative >> 1) & 1, (negative >> 2) & 1],
+            t_min: Vec4::splat(t_min),
+        })
     }
 
     /// Lower bounds of the rays' entry distances into the four child boxes, and the
@@ -78,6 +78,30 @@ impl PacketBox {
         let near = x0.max(y0).max(z0).max(self.t_min);
         let far = x1.min(y1).min(z1).min(Vec4::splat(t_max)) * FAR_SCALE;
         (near.to_array(), near.cmple(far).bitmask())
+    }
+}
+
+/// The packet's rays as the single-ray slab test takes them, made when the packet first
+/// reaches a leaf: packets that pass beside the mesh never need them.
+pub(super) struct BoxRays<'r> {
+    rays: &'r [Ray],
+    t_min: f32,
+    boxes: Option<[BoxRay; PACKET]>,
+}
+
+impl<'r> BoxRays<'r> {
+    /// For up to [`PACKET`] of `rays` (the rest are ignored), intervals from `t_min`.
+    pub(super) fn new(rays: &'r [Ray], t_min: f32) -> Self {
+        BoxRays { rays: &rays[..rays.len().min(PACKET)], t_min, boxes: None }
+    }
+
+    #[inline(always)]
+    fn get(&mut self) -> &[BoxRay] {
+        let (rays, t_min) = (self.rays, self.t_min);
+        let boxes = self.boxes.get_or_insert_with(|| {
+            std::array::from_fn(|i| BoxRay::new(&rays[i.min(rays.len().saturating_sub(1))], t_min))
+        });
+        &boxes[..rays.len()]
     }
 }
 
@@ -106,7 +130,7 @@ impl Bvh4 {
     pub(super) fn closest_packet(
         &self,
         packet: &PacketBox,
-        rays: &[BoxRay],
+        rays: &mut BoxRays<'_>,
         t_max: &mut [f32],
         leaves: &mut impl PacketClosest,
     ) {
@@ -120,7 +144,7 @@ impl Bvh4 {
             let (dist, mask) = packet.enter(node, t_far);
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
-                for (i, ray) in rays.iter().enumerate() {
+                for (i, ray) in rays.get().iter().enumerate() {
                     let mut hit = ray.enter(node, t_max[i]).1 & leaf_mask;
                     while hit != 0 {
                         let reference = node.child[hit.trailing_zeros() as usize];
@@ -172,7 +196,7 @@ impl Bvh4 {
     pub(super) fn any_packet(
         &self,
         packet: &PacketBox,
-        rays: &[BoxRay],
+        rays: &mut BoxRays<'_>,
         t_max: &[f32],
         blocked: &mut [bool],
         leaves: &mut impl PacketAny,
@@ -187,7 +211,7 @@ impl Bvh4 {
             let (_, mask) = packet.enter(node, t_far);
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
-                for (i, ray) in rays.iter().enumerate() {
+                for (i, ray) in rays.get().iter().enumerate() {
                     let mut hit = if blocked[i] { 0 } else { ray.enter(node, t_max[i]).1 & leaf_mask };
                     while hit != 0 {
                         let reference = node.child[hit.trailing_zeros() as usize];

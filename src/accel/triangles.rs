@@ -8,7 +8,7 @@
 
 use super::build::Costs;
 use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, LeafSlots, TooLarge};
-use super::packet::{PACKET, PacketAny, PacketBox, PacketClosest};
+use super::packet::{BoxRays, PACKET, PacketAny, PacketBox, PacketClosest};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
 use rayon::prelude::*;
 
@@ -165,8 +165,7 @@ impl Triangles {
         if n == 0 {
             return;
         }
-        let boxes: [BoxRay; PACKET] = std::array::from_fn(|i| BoxRay::new(&rays[i.min(n - 1)], t_min));
-        let packet = self.bvh.as_ref().zip(PacketBox::new(&boxes[..n]));
+        let packet = self.bvh.as_ref().zip(PacketBox::new(&rays[..n], t_min));
         let Some((bvh, packet)) = packet.filter(|_| n > 1) else {
             for (ray, hit) in rays.iter().zip(out.iter_mut()).take(n) {
                 *hit = self.closest(ray, t_min, t_max);
@@ -186,7 +185,7 @@ impl Triangles {
             ready: 1,
         };
         let mut t_maxs = [t_max; PACKET];
-        bvh.closest_packet(&packet, &boxes[..n], &mut t_maxs[..n], &mut leaves);
+        bvh.closest_packet(&packet, &mut BoxRays::new(&rays[..n], t_min), &mut t_maxs[..n], &mut leaves);
         for (hit, leaf) in out.iter_mut().zip(leaves.leaves.iter()).take(n) {
             *hit = leaf.best;
         }
@@ -199,8 +198,7 @@ impl Triangles {
         if n == 0 {
             return;
         }
-        let boxes: [BoxRay; PACKET] = std::array::from_fn(|i| BoxRay::new(&rays[i.min(n - 1)], t_min));
-        let packet = self.bvh.as_ref().zip(PacketBox::new(&boxes[..n]));
+        let packet = self.bvh.as_ref().zip(PacketBox::new(&rays[..n], t_min));
         let Some((bvh, packet)) = packet.filter(|_| n > 1) else {
             for (ray, blocked) in rays.iter().zip(out.iter_mut()).take(n) {
                 *blocked = self.occluded(ray, t_min, t_max);
@@ -214,7 +212,13 @@ impl Triangles {
             ready: 1,
         };
         out[..n].fill(false);
-        bvh.any_packet(&packet, &boxes[..n], &[t_max; PACKET][..n], &mut out[..n], &mut leaves);
+        bvh.any_packet(
+            &packet,
+            &mut BoxRays::new(&rays[..n], t_min),
+            &[t_max; PACKET][..n],
+            &mut out[..n],
+            &mut leaves,
+        );
     }
 
     #[inline(always)]
