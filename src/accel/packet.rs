@@ -98,9 +98,8 @@ impl<'r> BoxRays<'r> {
     #[inline(always)]
     fn get(&mut self) -> &[BoxRay] {
         let (rays, t_min) = (self.rays, self.t_min);
-        let boxes = self.boxes.get_or_insert_with(|| {
-            std::array::from_fn(|i| BoxRay::new(&rays[i.min(rays.len().saturating_sub(1))], t_min))
-        });
+        let Some(last) = rays.len().checked_sub(1) else { return &[] };
+        let boxes = self.boxes.get_or_insert_with(|| std::array::from_fn(|i| BoxRay::new(&rays[i.min(last)], t_min)));
         &boxes[..rays.len()]
     }
 }

@@ -277,7 +277,7 @@ impl Closest<'_> {
 /// The closest-hit leaf tests of a packet, one per ray. A ray's triangle constants are
 /// made when it first reaches a leaf: many rays of a packet never do (they pass beside
 /// the mesh, or only their neighbours' boxes took the packet there). Measured: README,
-/// "Camera tiles".
+/// "Lazy per-ray constants".
 struct ClosestPacket<'a> {
     rays: &'a [Ray],
     leaves: [Closest<'a>; PACKET],

@@ -2,12 +2,20 @@
 //! gives the splatting path's bits (a lone sample of weight 1 is stored as is) at a
 //! fraction of the memory and bookkeeping, which dominate small course scenes.
 
-use super::{BAND_ROWS, BandTally, CAMERA_TILE, Frame, traced_packet};
+use super::{BAND_ROWS, BandTally, Frame, traced_packet};
 use crate::accel::PACKET;
 use crate::film::sample::Sample;
 use crate::film::{self, Film, Strip};
 use rayon::prelude::*;
 use std::ops::Range;
+
+/// One-sample renders trace their camera rays in tiles of `[columns, rows]` pixels, a
+/// band's height and one packet each: a compact tile keeps the packet's bounds tight,
+/// so its rays share more of the tree than a row strip of [`PACKET`] pixels does
+/// (README, "Camera tiles": 1.1–1.3× on the 1M meshes' camera rays). Pixels are
+/// independent, so the order they are traced in changes no bit.
+pub const CAMERA_TILE: [u32; 2] = [PACKET as u32 / BAND_ROWS, BAND_ROWS];
+const _: () = assert!(CAMERA_TILE[0] * CAMERA_TILE[1] == PACKET as u32, "a tile is one whole packet");
 
 impl Frame<'_> {
     /// Renders `rows` wave by wave, each wave a strip of whole bands (cut from

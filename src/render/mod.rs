@@ -17,6 +17,8 @@
 mod direct;
 mod splat;
 
+pub use direct::CAMERA_TILE;
+
 use crate::accel::PACKET;
 use crate::adaptive::{self, AdaptiveStats};
 use crate::aov::Aov;
@@ -35,14 +37,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Rows per work item: small enough to balance two cores on a 200-row image.
 const BAND_ROWS: u32 = 4;
-
-/// One-sample renders trace their camera rays in tiles of `[columns, rows]` pixels, a
-/// band's height and one packet each: a compact tile keeps the packet's bounds tight,
-/// so its rays share more of the tree than a row strip of [`PACKET`] pixels does
-/// (README, "Camera rays in tiles of 4 × 4": up to 1.4× on fine meshes). Pixels are
-/// independent, so the order they are traced in changes no bit.
-pub const CAMERA_TILE: [u32; 2] = [PACKET as u32 / BAND_ROWS, BAND_ROWS];
-const _: () = assert!(CAMERA_TILE[0] * CAMERA_TILE[1] == PACKET as u32, "a tile is one whole packet");
 
 /// Bytes of band buffers a wave aims to hold: a few per thread, so that a 4K image
 /// with every pass and a tent filter keeps its waves to tens of megabytes.
