@@ -172,18 +172,13 @@ impl Triangles {
             }
             return;
         };
-        let first = RayPre4::new(&rays[0]);
-        let mut leaves = ClosestPacket {
-            rays: &rays[..n],
-            leaves: std::array::from_fn(|_| Closest {
-                blocks: &self.blocks,
-                sources: &self.sources,
-                pre: first,
-                t_min,
-                best: None,
-            }),
-            ready: 1,
-        };
+        let mut leaves = PerRay::new(&rays[..n], |pre| Closest {
+            blocks: &self.blocks,
+            sources: &self.sources,
+            pre,
+            t_min,
+            best: None,
+        });
         let mut t_maxs = [t_max; PACKET];
         bvh.closest_packet(&packet, &mut BoxRays::new(&rays[..n], t_min), &mut t_maxs[..n], &mut leaves);
         for (hit, leaf) in out.iter_mut().zip(leaves.leaves.iter()).take(n) {
@@ -205,12 +200,7 @@ impl Triangles {
             }
             return;
         };
-        let first = RayPre4::new(&rays[0]);
-        let mut leaves = AnyPacket {
-            rays: &rays[..n],
-            leaves: std::array::from_fn(|_| Any { blocks: &self.blocks, pre: first, t_min, t_max, found: None }),
-            ready: 1,
-        };
+        let mut leaves = PerRay::new(&rays[..n], |pre| Any { blocks: &self.blocks, pre, t_min, t_max, found: None });
         out[..n].fill(false);
         bvh.any_packet(
             &packet,
@@ -274,47 +264,65 @@ impl Closest<'_> {
     }
 }
 
-/// The closest-hit leaf tests of a packet, one per ray. A ray's triangle constants are
-/// made when it first reaches a leaf: many rays of a packet never do (they pass beside
-/// the mesh, or only their neighbours' boxes took the packet there). Measured: README,
-/// "Lazy per-ray constants".
-struct ClosestPacket<'a> {
-    rays: &'a [Ray],
-    leaves: [Closest<'a>; PACKET],
-    /// Bit i: `leaves[i].pre` is ray i's.
+/// A packet's leaf tests, one per ray (`L` is [`Closest`] or [`Any`]). A ray's triangle
+/// constants are made when it first reaches a leaf: many rays of a packet never do (they
+/// pass beside the mesh, or only their neighbours' boxes took the packet there).
+/// Measured: README, "Lazy per-ray constants".
+struct PerRay<'r, L> {
+    rays: &'r [Ray],
+    leaves: [L; PACKET],
+    /// Bit i: `leaves[i]` holds ray i's constants.
     ready: u32,
 }
 
-impl PacketClosest for ClosestPacket<'_> {
-    #[inline(always)]
-    fn test(&mut self, ray: usize, first: u32, count: u32, t_max: f32) -> Option<f32> {
-        let i = ray % PACKET;
-        if self.ready & (1 << i) == 0 {
-            self.leaves[i].pre = RayPre4::new(self.rays.get(i)?);
-            self.ready |= 1 << i;
-        }
-        self.leaves[i].test(first, count, t_max)
+/// A leaf test that holds its ray's triangle constants.
+trait WithPre {
+    fn pre_mut(&mut self) -> &mut RayPre4;
+}
+
+impl WithPre for Closest<'_> {
+    fn pre_mut(&mut self) -> &mut RayPre4 {
+        &mut self.pre
     }
 }
 
-/// The any-hit leaf tests of a packet, as [`ClosestPacket`].
-struct AnyPacket<'a> {
-    rays: &'a [Ray],
-    leaves: [Any<'a>; PACKET],
-    /// Bit i: `leaves[i].pre` is ray i's.
-    ready: u32,
+impl WithPre for Any<'_> {
+    fn pre_mut(&mut self) -> &mut RayPre4 {
+        &mut self.pre
+    }
 }
 
-impl PacketAny for AnyPacket<'_> {
+impl<'r, L: WithPre> PerRay<'r, L> {
+    /// The tests for `rays` (at least one, at most [`PACKET`]), each made by `leaf` from
+    /// some ray's constants; only the first ray's are its own yet.
+    fn new(rays: &'r [Ray], leaf: impl Fn(RayPre4) -> L) -> Self {
+        let first = RayPre4::new(&rays[0]);
+        PerRay { rays, leaves: std::array::from_fn(|_| leaf(first)), ready: 1 }
+    }
+
+    /// Ray `ray`'s test, its constants made if they were not yet.
     #[inline(always)]
-    fn test(&mut self, ray: usize, first: u32, count: u32) -> bool {
+    fn leaf(&mut self, ray: usize) -> Option<&mut L> {
         let i = ray % PACKET;
         if self.ready & (1 << i) == 0 {
-            let Some(ray) = self.rays.get(i) else { return false };
-            self.leaves[i].pre = RayPre4::new(ray);
+            *self.leaves[i].pre_mut() = RayPre4::new(self.rays.get(i)?);
             self.ready |= 1 << i;
         }
-        self.leaves[i].test(first, count)
+        Some(&mut self.leaves[i])
+    }
+}
+
+impl PacketClosest for PerRay<'_, Closest<'_>> {
+    #[inline(always)]
+    fn test(&mut self, ray: usize, first: u32, count: u32, t_max: f32) -> Option<f32> {
+        self.leaf(ray)?.test(first, count, t_max)
+    }
+}
+
+impl PacketAny for PerRay<'_, Any<'_>> {
+    #[inline(always)]
+    fn test(&mut self, ray: usize, first: u32, count: u32) -> bool {
+        self.leaf(ray).is_some_and(|leaf| leaf.test(first, count))
     }
 }
 
