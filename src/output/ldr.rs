@@ -247,35 +247,34 @@ fn rgb_rows(film: &Film, aov: Aov, mapping: PreviewMapping, bounds: &[[f32; 3]; 
     let Some(plane) = film.plane(aov) else { return Vec::new() };
     let channels = aov.channels().len();
     let mut rgb = Vec::with_capacity(film.width as usize * film.height as usize * 3);
-    let scale = match mapping {
-        PreviewMapping::Tonemap(tm) => tm.exposure_scale(),
-        _ => 1.0,
-    };
-    for (i, px) in plane.data.chunks_exact(channels).enumerate() {
-        let bytes = match mapping {
-            PreviewMapping::Tonemap(tm) if aov == Aov::Beauty => {
-                tm.map_scaled(film.over_background(i).unwrap_or([px[0], px[1], px[2]]), scale)
+    let pixels = plane.data.chunks_exact(channels);
+    let rgb_of = |px: &[f32]| [px[0], px[1], px[2]];
+    let course = Tonemap::course();
+    match mapping {
+        PreviewMapping::Tonemap(tm) => {
+            // The beauty is shown over the background, which a transparent one keeps apart.
+            let composite = film.composite();
+            let (values, stride) =
+                if aov == Aov::Beauty && !composite.is_empty() { (composite, 3) } else { (&plane.data[..], channels) };
+            if stride >= 3 {
+                tm.map_pixels(values.chunks_exact(stride).map(rgb_of), &mut rgb);
+            } else {
+                tm.map_grey_pixels(values.iter().copied(), &mut rgb);
             }
-            PreviewMapping::Tonemap(tm) => {
-                if channels >= 3 {
-                    tm.map_scaled([px[0], px[1], px[2]], scale)
-                } else {
-                    [tm.map_grey_scaled(px[0], scale); 3]
-                }
-            }
-            PreviewMapping::NormalSigned => Tonemap::course().map([px[0], px[1], px[2]].map(|n| (n + 1.0) * 0.5)),
-            PreviewMapping::NormalAbs => Tonemap::course().map([px[0], px[1], px[2]].map(f32::abs)),
-            PreviewMapping::Depth { near, far } => {
-                let t = px[0];
-                let grey = if t >= DEPTH_BACKGROUND { 0.0 } else { 1.0 - ((t - near) / (far - near)).clamp(0.0, 1.0) };
-                [Tonemap::course().map_grey(grey); 3]
-            }
-            // x / 1 is x exactly, so the shadow mask keeps its bytes.
-            PreviewMapping::Grey { white } => [Tonemap::course().map_grey(px[0] / white); 3],
-            PreviewMapping::Position => Tonemap::course().map(scaled_position(px, bounds)),
-            PreviewMapping::FalseColour => Tonemap::course().map(false_colour(px)),
-        };
-        rgb.extend_from_slice(&bytes);
+        }
+        PreviewMapping::NormalSigned => {
+            course.map_pixels(pixels.map(|px| rgb_of(px).map(|n| (n + 1.0) * 0.5)), &mut rgb);
+        }
+        PreviewMapping::NormalAbs => course.map_pixels(pixels.map(|px| rgb_of(px).map(f32::abs)), &mut rgb),
+        PreviewMapping::Depth { near, far } => {
+            let grey =
+                |t: f32| if t >= DEPTH_BACKGROUND { 0.0 } else { 1.0 - ((t - near) / (far - near)).clamp(0.0, 1.0) };
+            course.map_grey_pixels(pixels.map(|px| grey(px[0])), &mut rgb);
+        }
+        // x / 1 is x exactly, so the shadow mask keeps its bytes.
+        PreviewMapping::Grey { white } => course.map_grey_pixels(pixels.map(|px| px[0] / white), &mut rgb),
+        PreviewMapping::Position => course.map_pixels(pixels.map(|px| scaled_position(px, bounds)), &mut rgb),
+        PreviewMapping::FalseColour => course.map_pixels(pixels.map(false_colour), &mut rgb),
     }
     rgb
 }

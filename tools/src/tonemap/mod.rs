@@ -119,6 +119,37 @@ impl Tonemap {
     pub fn map_grey_scaled(&self, v: f32, scale: f32) -> u8 {
         self.map_scaled([v; 3], scale)[0]
     }
+
+    /// [`Tonemap::map`] of every pixel, three bytes each appended to `out`: the bytes
+    /// of mapping them one by one, for an image at a time. The exposure's factor is
+    /// taken and the quantiser chosen once, not per pixel: chosen per pixel, the
+    /// compiler computes both quantisers and picks one, and rounding is a library call
+    /// without SSE4.1 (a tenth of writing a small TGA).
+    pub fn map_pixels(&self, pixels: impl Iterator<Item = [f32; 3]>, out: &mut Vec<u8>) {
+        let scale = self.exposure_scale();
+        match self.quantise {
+            Quantise::Truncate => {
+                pixels.for_each(|p| out.extend(self.encode_scaled(p, scale).map(curves::quantise_truncate)))
+            }
+            Quantise::Round => {
+                pixels.for_each(|p| out.extend(self.encode_scaled(p, scale).map(curves::quantise_round)))
+            }
+        }
+    }
+
+    /// [`Tonemap::map_grey`] of every value, as three equal bytes appended to `out`
+    /// ([`Tonemap::map_pixels`] for a single-channel pass).
+    pub fn map_grey_pixels(&self, values: impl Iterator<Item = f32>, out: &mut Vec<u8>) {
+        let scale = self.exposure_scale();
+        match self.quantise {
+            Quantise::Truncate => {
+                values.for_each(|v| out.extend([curves::quantise_truncate(self.encode_scaled([v; 3], scale)[0]); 3]))
+            }
+            Quantise::Round => {
+                values.for_each(|v| out.extend([curves::quantise_round(self.encode_scaled([v; 3], scale)[0]); 3]))
+            }
+        }
+    }
 }
 
 impl Operator {
