@@ -61,7 +61,9 @@ pub fn is_finite(s: &Sample) -> bool {
         s.position,
     ]
     .iter()
-    .all(|v| v.is_finite())
+    // One vector test for all of them, not three scalar tests each, short-circuited.
+    .fold(glam::BVec3A::TRUE, |all, v| all & v.is_finite_mask())
+    .all()
         && s.coverage.is_finite()
         && s.shadow.is_finite()
         && s.depth.is_finite()
@@ -90,5 +92,47 @@ pub fn sanitised(s: &Sample) -> Sample {
         object_id: s.object_id,
         material_id: s.material_id,
         rays: s.rays,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A non-finite value in any lane of any vector, or in any scalar, makes the sample
+    /// non-finite; `sanitised` mends each of them.
+    #[test]
+    fn any_non_finite_value_is_found() {
+        let vectors: [fn(&mut Sample) -> &mut Vec3A; 10] = [
+            |s| &mut s.beauty,
+            |s| &mut s.background,
+            |s| &mut s.direct,
+            |s| &mut s.reflection,
+            |s| &mut s.transmission,
+            |s| &mut s.normal,
+            |s| &mut s.albedo,
+            |s| &mut s.diffuse_direct,
+            |s| &mut s.specular_direct,
+            |s| &mut s.position,
+        ];
+        let scalars: [fn(&mut Sample) -> &mut f32; 3] = [|s| &mut s.coverage, |s| &mut s.shadow, |s| &mut s.depth];
+        let good = Sample { beauty: Vec3A::ONE, coverage: 1.0, depth: 2.0, ..Sample::default() };
+        assert!(is_finite(&good));
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for (field, get) in vectors.iter().enumerate() {
+                for lane in 0..3 {
+                    let mut s = good;
+                    get(&mut s)[lane] = bad;
+                    assert!(!is_finite(&s), "vector {field}, lane {lane}, {bad}");
+                    assert!(is_finite(&sanitised(&s)));
+                }
+            }
+            for (field, get) in scalars.iter().enumerate() {
+                let mut s = good;
+                *get(&mut s) = bad;
+                assert!(!is_finite(&s), "scalar {field}, {bad}");
+                assert!(is_finite(&sanitised(&s)));
+            }
+        }
     }
 }
