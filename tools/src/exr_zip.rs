@@ -108,8 +108,22 @@ mod tests {
     /// even and odd lengths.
     #[test]
     fn the_predictor_is_the_formats_definition() {
-        for len in 0..70usize {
-            let raw: Vec<u8> = (0..len).map(|i| (i * 37 % 251) as u8 ^ 0x5a).collect();
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for len in (0..200usize).chain([1021, 4096, 4099]) {
+            let raw: Vec<u8> = (0..len)
+                .map(|i| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    // Noise, runs of 0x00 and 0xFF, and a ramp, so that every byte value meets
+                    // every other in the differences and in the word-wide split.
+                    match i / 37 % 3 {
+                        0 => state as u8,
+                        1 => 0xFF * (i / 5 % 2) as u8,
+                        _ => (i * 37 % 251) as u8 ^ 0x5a,
+                    }
+                })
+                .collect();
             let split: Vec<u8> = raw.iter().step_by(2).chain(raw.iter().skip(1).step_by(2)).copied().collect();
             let mut expected = split.clone();
             for i in (1..len).rev() {
