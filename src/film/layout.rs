@@ -89,7 +89,7 @@ pub(super) fn sample_id(aov: Aov, s: &Sample) -> u32 {
 
 /// The values one pass takes from one sample (as many as the pass has channels); a
 /// Cryptomatte pass gets the sample's id at full coverage in its first level.
-#[inline]
+#[inline(always)]
 pub(super) fn pass_values(aov: Aov, transparent: bool, s: &Sample, slot: &mut [f32]) {
     let rgb = |slot: &mut [f32], v: Vec3A| slot[..3].copy_from_slice(&v.to_array());
     match aov {
