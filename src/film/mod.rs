@@ -289,7 +289,8 @@ pub struct Band<'a> {
     /// Rows in the band.
     pub rows: u32,
     transparent: bool,
-    slices: Vec<(Aov, &'a mut [f32])>,
+    /// Each plane's pass, its channels (looked up once, not per pixel) and its rows.
+    slices: Vec<(Aov, usize, &'a mut [f32])>,
     composite: Option<&'a mut [f32]>,
 }
 
@@ -311,7 +312,7 @@ impl Film {
         for plane in &mut self.planes {
             let channels = plane.aov.channels().len();
             for (band, chunk) in bands.iter_mut().zip(plane.data.chunks_mut(band_pixels * channels)) {
-                band.slices.push((plane.aov, chunk));
+                band.slices.push((plane.aov, channels, chunk));
             }
         }
         for (band, chunk) in bands.iter_mut().zip(self.composite.chunks_mut(band_pixels * 3)) {
@@ -325,8 +326,8 @@ impl Band<'_> {
     /// Writes the sample of pixel `index`, counted from the band's first pixel.
     #[inline]
     pub fn store(&mut self, index: usize, sample: &Sample) {
-        for (aov, data) in &mut self.slices {
-            let n = aov.channels().len();
+        for (aov, n, data) in &mut self.slices {
+            let n = *n;
             layout::pass_values(*aov, self.transparent, sample, &mut data[index * n..(index + 1) * n]);
         }
         if let Some(composite) = &mut self.composite {
