@@ -7,19 +7,10 @@
 //! [`LEVEL`] compresses our passes 2–3× faster than the crate's miniz_oxide at
 //! level 4, for files a few percent larger (figures in README, "EXR overhead").
 
-use std::cell::RefCell;
-
-use flate2::{Compress, Compression, FlushCompress, Status};
+use std::io::Write as _;
 
 /// zlib level: 1 is zlib-rs's fastest (quick) strategy, 6 its default.
 pub const LEVEL: u32 = 2;
-
-thread_local! {
-    /// Each thread's compressor, reset between blocks: a new one allocates and zeroes
-    /// its window and hash tables (about 400 kB) for every block of a few kB to a few
-    /// hundred. Reset, it gives a new one's bytes.
-    static COMPRESSOR: RefCell<Option<Compress>> = const { RefCell::new(None) };
-}
 
 /// The predictor-and-deflate form of `raw`, or `None` when it is not smaller
 /// (the format then stores the block raw).
@@ -28,24 +19,12 @@ pub(crate) fn compress(raw: &[u8]) -> Option<Vec<u8>> {
         return None;
     }
     let predicted = predicted(raw);
-    COMPRESSOR.with_borrow_mut(|slot| {
-        let compressor = slot.get_or_insert_with(|| Compress::new(Compression::new(LEVEL), true));
-        compressor.reset();
-        // Straight into the block's buffer (a `ZlibEncoder` goes through one of its own).
-        let mut out = Vec::with_capacity(raw.len() / 4 + 64);
-        loop {
-            let consumed = compressor.total_in() as usize;
-            match compressor.compress_vec(&predicted[consumed..], &mut out, FlushCompress::Finish).ok()? {
-                Status::StreamEnd => break,
-                // The buffer is full: give it room and go on where the stream stopped.
-                Status::Ok | Status::BufError => out.reserve(out.capacity().max(4096)),
-            }
-            if out.len() >= raw.len() {
-                return None;
-            }
-        }
-        (out.len() < raw.len()).then_some(out)
-    })
+    let mut encoder =
+        flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), flate2::Compression::new(LEVEL));
+    // Writing into a Vec cannot fail.
+    encoder.write_all(&predicted).ok()?;
+    let compressed = encoder.finish().ok()?;
+    (compressed.len() < raw.len()).then_some(compressed)
 }
 
 /// The even bytes of `raw`, then its odd ones, each replaced by its difference from
@@ -151,39 +130,6 @@ mod tests {
                 expected[i] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
             }
             assert_eq!(predicted(&raw), expected, "length {len}");
-        }
-    }
-
-    /// What a fresh `ZlibEncoder` gives for `raw` (the writer before the compressor was
-    /// kept per thread).
-    fn fresh_encoder(raw: &[u8]) -> Vec<u8> {
-        use std::io::Write as _;
-        let mut encoder = flate2::write::ZlibEncoder::new(Vec::new(), Compression::new(LEVEL));
-        encoder.write_all(&predicted(raw)).expect("writes into a Vec");
-        encoder.finish().expect("finishes into a Vec")
-    }
-
-    /// The kept compressor, reset between blocks, gives a fresh encoder's bytes: for a
-    /// block after blocks of other kinds on the same thread, and for blocks whose stream
-    /// outgrows the first guess at its size (half noise compresses to about 60 %).
-    #[test]
-    fn a_kept_compressor_gives_a_fresh_ones_bytes() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut noise = |keep: u8| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state as u8 & keep
-        };
-        let (width, lines) = (300, 16);
-        let ramp: Vec<u8> = (0..width * lines).flat_map(|i| ((i % 97) as f32 * 0.25).to_le_bytes()).collect();
-        let half_noise: Vec<u8> = (0..width * lines * 4).map(|i| if i % 2 == 0 { noise(0xFF) } else { 7 }).collect();
-        let low_noise: Vec<u8> = (0..width * lines * 4).map(|_| noise(0x0F)).collect();
-        for raw in [&ramp, &half_noise, &low_noise, &ramp, &half_noise] {
-            let ours = compress(raw).expect("each of these compresses");
-            assert!(ours.len() > raw.len() / 4 + 64 || raw == &ramp, "the stream outgrew its first buffer");
-            assert_eq!(ours, fresh_encoder(raw));
-            assert_eq!(&exr_decompresses(raw, ours, width, lines), raw);
         }
     }
 
