@@ -119,15 +119,16 @@ pub fn to_ldr(image: &Image, tonemap: &Tonemap, remap: Remap) -> Result<Ldr, Err
     let (rgb, alpha) = colour_planes(image)?;
     let n = image.width * image.height;
     let channels = if alpha.is_some() { 4 } else { 3 };
-    let mut bytes = Vec::with_capacity(n * channels);
-    let scale = tonemap.exposure_scale();
-    for i in 0..n {
-        let px = [rgb[0][i], rgb[1][i], rgb[2][i]].map(|v| remap.apply(v));
-        bytes.extend_from_slice(&tonemap.map_scaled(px, scale));
-        if let Some(a) = alpha {
-            bytes.push(tonemap.quantise.quantise(curves::clamp01(a[i])));
-        }
-    }
+    let mut colour = Vec::with_capacity(n * 3);
+    tonemap.map_pixels((0..n).map(|i| [rgb[0][i], rgb[1][i], rgb[2][i]].map(|v| remap.apply(v))), &mut colour);
+    let bytes = match alpha {
+        Some(a) => colour
+            .chunks_exact(3)
+            .zip(a)
+            .flat_map(|(c, &a)| [c[0], c[1], c[2], tonemap.quantise.quantise(curves::clamp01(a))])
+            .collect(),
+        None => colour,
+    };
     Ok(Ldr { width: image.width, height: image.height, channels, bytes })
 }
 
@@ -198,9 +199,9 @@ mod tests {
 
     #[test]
     fn alpha_is_kept_for_png() {
-        let img = image(&[("R", &[1.0]), ("G", &[0.0]), ("B", &[0.0]), ("A", &[0.5])]);
+        let img = image(&[("R", &[1.0, 0.25]), ("G", &[0.0, 0.5]), ("B", &[0.0, 1.0]), ("A", &[0.5, 2.0])]);
         let ldr = to_ldr(&img, &Tonemap::course(), Remap::None).unwrap();
-        assert_eq!((ldr.channels, ldr.bytes.as_slice()), (4, &[255, 0, 0, 127][..]));
-        assert_eq!(drop_alpha(&ldr.bytes), [255, 0, 0]);
+        assert_eq!((ldr.channels, ldr.bytes.as_slice()), (4, &[255, 0, 0, 127, 63, 127, 255, 255][..]));
+        assert_eq!(drop_alpha(&ldr.bytes), [255, 0, 0, 63, 127, 255]);
     }
 }

@@ -87,37 +87,27 @@ impl Tonemap {
         self.encode_scaled(rgb, self.exposure_scale())
     }
 
-    /// `2^exposure`, the factor [`Tonemap::encode`] multiplies by: an image computes it
-    /// once and maps its pixels with [`Tonemap::map_scaled`] (`exp2f` per pixel was a
-    /// tenth of writing a small TGA). Exactly 1 for no exposure, as `exp2f(0)` is.
-    pub fn exposure_scale(&self) -> f32 {
+    /// `2^exposure`, the factor [`Tonemap::encode`] multiplies by: an image takes it
+    /// once ([`Tonemap::map_pixels`]; `exp2f` per pixel was a tenth of writing a small
+    /// TGA). Exactly 1 for no exposure, as `exp2f(0)` is.
+    fn exposure_scale(&self) -> f32 {
         if self.exposure == 0.0 { 1.0 } else { libm::exp2f(self.exposure) }
     }
 
     /// [`Tonemap::encode`] with the exposure's factor given.
-    pub fn encode_scaled(&self, rgb: [f32; 3], scale: f32) -> [f32; 3] {
+    fn encode_scaled(&self, rgb: [f32; 3], scale: f32) -> [f32; 3] {
         let exposed = rgb.map(|c| c * scale);
         self.operator.apply(exposed).map(|c| self.transfer.encode(curves::clamp01(c)))
     }
 
     /// One linear RGB pixel to bytes.
     pub fn map(&self, rgb: [f32; 3]) -> [u8; 3] {
-        self.map_scaled(rgb, self.exposure_scale())
-    }
-
-    /// [`Tonemap::map`] with the exposure's factor given ([`Tonemap::exposure_scale`]).
-    pub fn map_scaled(&self, rgb: [f32; 3], scale: f32) -> [u8; 3] {
-        self.encode_scaled(rgb, scale).map(|c| self.quantise.quantise(c))
+        self.encode(rgb).map(|c| self.quantise.quantise(c))
     }
 
     /// A grey value (a single-channel pass) to a byte, as `map([v; 3])`.
     pub fn map_grey(&self, v: f32) -> u8 {
-        self.map_grey_scaled(v, self.exposure_scale())
-    }
-
-    /// [`Tonemap::map_grey`] with the exposure's factor given.
-    pub fn map_grey_scaled(&self, v: f32, scale: f32) -> u8 {
-        self.map_scaled([v; 3], scale)[0]
+        self.map([v; 3])[0]
     }
 
     /// [`Tonemap::map`] of every pixel, three bytes each appended to `out`: the bytes
@@ -284,6 +274,43 @@ impl fmt::Display for Quantise {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A whole image mapped at once gives the bytes of mapping its pixels one by one,
+    /// for every operator, transfer and quantiser, with and without exposure, over
+    /// values inside and outside [0, 1], NaN and infinities included.
+    #[test]
+    fn whole_images_map_as_their_pixels_do() {
+        let values = [0.0, -0.0, 0.25, 0.5, 0.999, 1.0, 1.5, 17.0, -0.3, f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+        let pixels: Vec<[f32; 3]> = values
+            .iter()
+            .flat_map(|&a| values.iter().map(move |&b| [a, b, values[(a.to_bits() as usize + 3) % values.len()]]))
+            .collect();
+        let operators = [
+            Operator::Clamp,
+            Operator::Reinhard,
+            Operator::ReinhardExtended { white: 4.0 },
+            Operator::Aces,
+            Operator::Agx,
+            Operator::PbrNeutral,
+        ];
+        for operator in operators {
+            for transfer in [Transfer::None, Transfer::Srgb, Transfer::Gamma(2.2)] {
+                for quantise in [Quantise::Truncate, Quantise::Round] {
+                    for exposure in [0.0, 1.5] {
+                        let tm = Tonemap { exposure, operator, transfer, quantise };
+                        let mut whole = Vec::new();
+                        tm.map_pixels(pixels.iter().copied(), &mut whole);
+                        let one_by_one: Vec<u8> = pixels.iter().flat_map(|&p| tm.map(p)).collect();
+                        assert_eq!(whole, one_by_one, "{tm:?}");
+                        let mut grey = Vec::new();
+                        tm.map_grey_pixels(values.iter().copied(), &mut grey);
+                        let grey_one_by_one: Vec<u8> = values.iter().flat_map(|&v| [tm.map_grey(v); 3]).collect();
+                        assert_eq!(grey, grey_one_by_one, "{tm:?}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn no_exposure_scales_by_exactly_what_exp2f_gives() {
