@@ -17,6 +17,17 @@ use std::ops::Range;
 pub const CAMERA_TILE: [u32; 2] = [PACKET as u32 / BAND_ROWS, BAND_ROWS];
 const _: () = assert!(CAMERA_TILE[0] * CAMERA_TILE[1] == PACKET as u32, "a tile is one whole packet");
 
+/// The camera tiles of a band `rows` high across an image `width` wide, left to right,
+/// each as its pixels (column, row in the band) row by row: the order one-sample
+/// renders trace camera rays in (and `bench rays --tiles`).
+pub fn band_tiles(width: u32, rows: u32) -> impl Iterator<Item = impl Iterator<Item = (u32, u32)> + Clone> {
+    let [tile_columns, _] = CAMERA_TILE;
+    (0..width).step_by(tile_columns as usize).map(move |first| {
+        let columns = first..(first + tile_columns).min(width);
+        (0..rows).flat_map(move |r| columns.clone().map(move |x| (x, r)))
+    })
+}
+
 impl Frame<'_> {
     /// Renders `rows` wave by wave, each wave a strip of whole bands (cut from
     /// `rows.start`, as the bands of a whole film of `rows` would be), handed to
@@ -44,11 +55,7 @@ impl Frame<'_> {
         film.bands_mut(BAND_ROWS).into_par_iter().for_each(|mut band| {
             let mut tally = BandTally::new(&self.integrator);
             let mut samples = [Sample::default(); PACKET];
-            let [tile_columns, _] = CAMERA_TILE;
-            for first in (0..width).step_by(tile_columns as usize) {
-                let columns = first..(first + tile_columns).min(width);
-                // (column, row in the band), row by row within the tile.
-                let pixels = (0..band.rows).flat_map(|r| columns.clone().map(move |x| (x, r)));
+            for pixels in band_tiles(width, band.rows) {
                 let point = |(x, r): (u32, u32)| {
                     // The camera's y runs bottom to top.
                     let y = height - 1 - (rows.start + band.first_row + r);

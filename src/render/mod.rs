@@ -17,7 +17,7 @@
 mod direct;
 mod splat;
 
-pub use direct::CAMERA_TILE;
+pub use direct::{CAMERA_TILE, band_tiles};
 
 use crate::accel::PACKET;
 use crate::adaptive::{self, AdaptiveStats};

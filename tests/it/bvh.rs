@@ -192,8 +192,9 @@ fn packets_match_single_rays_bit_for_bit() {
     assert!(hits > 5000, "{hits} primary hits");
 }
 
-/// The benchmark's tiles are the renders' camera tiles: every ray once, tile by tile
-/// from the top left, each tile's pixels row by row, edge tiles cut to the image.
+/// The benchmark's tiles are the renders' camera tiles (both walk `render::band_tiles`):
+/// every ray once, tile by tile from the top left, each tile's pixels row by row, edge
+/// tiles cut to the image.
 #[test]
 fn ray_files_reorder_into_camera_tiles() {
     use raytracer::render::CAMERA_TILE;

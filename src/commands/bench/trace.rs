@@ -8,7 +8,7 @@ use super::rayfile;
 use crate::accel::{BvhStats, PACKET, Triangles};
 use crate::error::{Error, Result};
 use crate::geometry::{Ray, Triangle};
-use crate::render::CAMERA_TILE;
+use crate::render::{CAMERA_TILE, band_tiles};
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -186,20 +186,19 @@ pub fn run(mesh_path: &Path, plan: &Plan<'_>) -> Result<Vec<Report>> {
 }
 
 /// `rays`, the rows of an image `width` wide, reordered tile by tile as renders trace
-/// camera rays ([`CAMERA_TILE`]; each tile's pixels row by row), so that consecutive
+/// camera rays ([`band_tiles`] of bands [`CAMERA_TILE`] high), so that consecutive
 /// packets are tiles; `None` unless the rays are whole rows.
 pub fn in_tiles(rays: &[Ray], width: usize) -> Option<Vec<Ray>> {
     if width == 0 || !rays.len().is_multiple_of(width) {
         return None;
     }
-    let [columns, rows] = CAMERA_TILE.map(|n| n as usize);
+    let rows = CAMERA_TILE[1] as usize;
     let height = rays.len() / width;
     let mut tiled = Vec::with_capacity(rays.len());
     for top in (0..height).step_by(rows) {
-        for left in (0..width).step_by(columns) {
-            for y in top..(top + rows).min(height) {
-                tiled.extend_from_slice(&rays[y * width + left..y * width + (left + columns).min(width)]);
-            }
+        let band_rows = rows.min(height - top) as u32;
+        for tile in band_tiles(u32::try_from(width).ok()?, band_rows) {
+            tiled.extend(tile.map(|(x, r)| rays[(top + r as usize) * width + x as usize]));
         }
     }
     Some(tiled)
