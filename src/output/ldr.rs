@@ -179,8 +179,8 @@ impl LdrWriter {
                 let mut image = Rgb8Stream::create(&self.path, w, h, srgb)?;
                 let rows = w as usize * 3 * POSITION_ROWS;
                 let replayed = values.replay(rows, |p| {
-                    let rgb: Vec<u8> =
-                        p.chunks_exact(3).flat_map(|p| Tonemap::course().map(scaled_position(p, &bounds))).collect();
+                    let mut rgb = Vec::with_capacity(p.len());
+                    Tonemap::course().map_pixels(p.chunks_exact(3).map(|p| scaled_position(p, &bounds)), &mut rgb);
                     image.push(&self.path, &rgb)
                 });
                 match replayed {

@@ -192,12 +192,12 @@ pub fn in_tiles(rays: &[Ray], width: usize) -> Option<Vec<Ray>> {
     if width == 0 || !rays.len().is_multiple_of(width) {
         return None;
     }
-    let rows = CAMERA_TILE[1] as usize;
+    let (rows, image_width) = (CAMERA_TILE[1] as usize, u32::try_from(width).ok()?);
     let height = rays.len() / width;
     let mut tiled = Vec::with_capacity(rays.len());
     for top in (0..height).step_by(rows) {
         let band_rows = rows.min(height - top) as u32;
-        for tile in band_tiles(u32::try_from(width).ok()?, band_rows) {
+        for tile in band_tiles(image_width, band_rows) {
             tiled.extend(tile.map(|(x, r)| rays[(top + r as usize) * width + x as usize]));
         }
     }
