@@ -30,38 +30,81 @@ pub(crate) fn compress(raw: &[u8]) -> Option<Vec<u8>> {
 /// The even bytes of `raw`, then its odd ones, each replaced by its difference from
 /// the byte before it, + 128 (the first kept as is): OpenEXR's ZIP predictor.
 fn predicted(raw: &[u8]) -> Vec<u8> {
-    // The split takes 16 bytes at a time as two words whose even (and odd) bytes are
-    // gathered by shifts and masks: byte by byte it stays scalar (SSE2 has no cheap
-    // deinterleave the compiler picks), and this crate has no unsafe intrinsics. An
-    // odd length's last byte is an even one. The predictor is a shifted copy, which
-    // the compiler vectorises.
     let mut split = vec![0u8; raw.len()];
     let (even, odd) = split.split_at_mut(raw.len().div_ceil(2));
-    let blocks = raw.chunks_exact(16);
-    let done = raw.len() / 16 * 8;
-    let tail = blocks.remainder();
-    for ((e, o), block) in even.chunks_exact_mut(8).zip(odd.chunks_exact_mut(8)).zip(blocks) {
-        let lo = u64::from_le_bytes([block[0], block[1], block[2], block[3], block[4], block[5], block[6], block[7]]);
-        let hi =
-            u64::from_le_bytes([block[8], block[9], block[10], block[11], block[12], block[13], block[14], block[15]]);
-        e.copy_from_slice(&(even_bytes(lo) | even_bytes(hi) << 32).to_le_bytes());
-        o.copy_from_slice(&(even_bytes(lo >> 8) | even_bytes(hi >> 8) << 32).to_le_bytes());
-    }
-    for (i, &byte) in tail.iter().enumerate() {
+    let done = split_pairs(raw, even, odd);
+    // An odd length's last byte is an even one.
+    for (i, &byte) in raw[2 * done..].iter().enumerate() {
         if i % 2 == 0 { even[done + i / 2] = byte } else { odd[done + i / 2] = byte }
     }
-    let mut predicted = Vec::with_capacity(raw.len());
-    predicted.extend(split.first());
-    predicted.extend(split.windows(2).map(|w| w[1].wrapping_sub(w[0]).wrapping_add(128)));
+    let mut predicted = vec![0u8; raw.len()];
+    if let (Some(first), Some(&byte)) = (predicted.first_mut(), split.first()) {
+        *first = byte;
+        let done = 1 + differences(&split[1..], &split[..split.len() - 1], &mut predicted[1..]);
+        for i in done..split.len() {
+            predicted[i] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
+        }
+    }
     predicted
 }
 
-/// Bytes 0, 2, 4 and 6 of `word` (little-endian) as the low four bytes.
-#[inline]
-fn even_bytes(word: u64) -> u64 {
-    let w = word & 0x00FF_00FF_00FF_00FF;
-    let w = (w | w >> 8) & 0x0000_FFFF_0000_FFFF;
-    (w | w >> 16) & 0xFFFF_FFFF
+// Both passes are written with SSE2 (every x86-64 CPU has it) through `safe_arch`, as
+// this crate has no unsafe code: byte by byte neither pass vectorised (the split went
+// through 64-bit words, 4 instructions a byte with the differences; these take about
+// 0.3), and the bytes are integer operations, the same on every CPU. Other targets
+// take the byte loops, which give the same bytes.
+
+/// Writes the even and odd bytes of `raw`'s leading whole 32-byte chunks into `even`
+/// and `odd`; returns how many of each it wrote.
+#[cfg(target_arch = "x86_64")]
+fn split_pairs(raw: &[u8], even: &mut [u8], odd: &mut [u8]) -> usize {
+    use safe_arch::{bitand_m128i, load_unaligned_m128i, pack_i16_to_u8_m128i, set_splat_i16_m128i};
+    use safe_arch::{shr_imm_u16_m128i, store_unaligned_m128i};
+    let low_bytes = set_splat_i16_m128i(0x00FF);
+    let (chunks, _) = raw.as_chunks::<16>();
+    let (even16, _) = even.as_chunks_mut::<16>();
+    let (odd16, _) = odd.as_chunks_mut::<16>();
+    let mut written = 0;
+    for ((pair, e), o) in chunks.chunks_exact(2).zip(even16).zip(odd16) {
+        let (a, b) = (load_unaligned_m128i(&pair[0]), load_unaligned_m128i(&pair[1]));
+        // Each 16-bit lane holds an even byte (low) and an odd one (high); packing the
+        // lanes, each in 0..=255, to bytes keeps them in order.
+        let evens = pack_i16_to_u8_m128i(bitand_m128i(a, low_bytes), bitand_m128i(b, low_bytes));
+        let odds = pack_i16_to_u8_m128i(shr_imm_u16_m128i::<8>(a), shr_imm_u16_m128i::<8>(b));
+        store_unaligned_m128i(e, evens);
+        store_unaligned_m128i(o, odds);
+        written += 16;
+    }
+    written
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn split_pairs(_raw: &[u8], _even: &mut [u8], _odd: &mut [u8]) -> usize {
+    0
+}
+
+/// `out[i] = current[i] − previous[i] + 128` for the leading whole 16-byte chunks of
+/// the three (of equal length); returns how many it wrote.
+#[cfg(target_arch = "x86_64")]
+fn differences(current: &[u8], previous: &[u8], out: &mut [u8]) -> usize {
+    use safe_arch::{bitxor_m128i, load_unaligned_m128i, set_splat_i8_m128i, store_unaligned_m128i, sub_i8_m128i};
+    // + 128 modulo 256 flips the top bit.
+    let top_bit = set_splat_i8_m128i(i8::MIN);
+    let (current16, _) = current.as_chunks::<16>();
+    let (previous16, _) = previous.as_chunks::<16>();
+    let (out16, _) = out.as_chunks_mut::<16>();
+    let mut written = 0;
+    for ((c, p), o) in current16.iter().zip(previous16).zip(out16) {
+        let delta = sub_i8_m128i(load_unaligned_m128i(c), load_unaligned_m128i(p));
+        store_unaligned_m128i(o, bitxor_m128i(delta, top_bit));
+        written += 16;
+    }
+    written
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn differences(_current: &[u8], _previous: &[u8], _out: &mut [u8]) -> usize {
+    0
 }
 
 #[cfg(test)]
