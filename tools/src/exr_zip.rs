@@ -159,7 +159,7 @@ mod tests {
                     state ^= state >> 7;
                     state ^= state << 17;
                     // Noise, runs of 0x00 and 0xFF, and a ramp, so that every byte value meets
-                    // every other in the differences and in the word-wide split.
+                    // every other in the differences and in the 16-byte split.
                     match i / 37 % 3 {
                         0 => state as u8,
                         1 => 0xFF * (i / 5 % 2) as u8,
