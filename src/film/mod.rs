@@ -214,14 +214,21 @@ impl Film {
         self.planes.iter().find(|p| p.aov == aov)
     }
 
-    /// The beauty's RGB at pixel `i` composited over the background: the colour a
-    /// camera ray sees, whatever the alpha mode. `None` if no beauty was rendered.
-    pub fn over_background(&self, i: usize) -> Option<[f32; 3]> {
+    /// The beauty composited over the background, the colour a camera ray sees whatever
+    /// the alpha mode, as values and their stride (RGB first): the composite when the
+    /// background is transparent, else the beauty plane. `None` if no beauty was rendered.
+    pub fn over_background_values(&self) -> Option<(&[f32], usize)> {
         if !self.composite.is_empty() {
-            return self.composite.get(i * 3..i * 3 + 3).map(|c| [c[0], c[1], c[2]]);
+            return Some((&self.composite, 3));
         }
-        let beauty = &self.plane(Aov::Beauty)?.data;
-        beauty.get(i * 4..i * 4 + 3).map(|c| [c[0], c[1], c[2]])
+        let beauty = self.plane(Aov::Beauty)?;
+        Some((&beauty.data, Aov::Beauty.channels().len()))
+    }
+
+    /// [`Film::over_background_values`] at pixel `i`.
+    pub fn over_background(&self, i: usize) -> Option<[f32; 3]> {
+        let (values, stride) = self.over_background_values()?;
+        values.get(i * stride..i * stride + 3).map(|c| [c[0], c[1], c[2]])
     }
 
     /// Writes pixel `i` of every filtered plane (and the composite) from an interleaved

@@ -253,9 +253,10 @@ fn rgb_rows(film: &Film, aov: Aov, mapping: PreviewMapping, bounds: &[[f32; 3]; 
     match mapping {
         PreviewMapping::Tonemap(tm) => {
             // The beauty is shown over the background, which a transparent one keeps apart.
-            let composite = film.composite();
-            let (values, stride) =
-                if aov == Aov::Beauty && !composite.is_empty() { (composite, 3) } else { (&plane.data[..], channels) };
+            let (values, stride) = match film.over_background_values() {
+                Some(over) if aov == Aov::Beauty => over,
+                _ => (&plane.data[..], channels),
+            };
             if stride >= 3 {
                 tm.map_pixels(values.chunks_exact(stride).map(rgb_of), &mut rgb);
             } else {

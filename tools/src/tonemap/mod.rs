@@ -128,16 +128,13 @@ impl Tonemap {
     }
 
     /// [`Tonemap::map_grey`] of every value, as three equal bytes appended to `out`
-    /// ([`Tonemap::map_pixels`] for a single-channel pass).
+    /// ([`Tonemap::map_pixels`] of `[v; 3]`, whose first byte is `map_grey`'s).
     pub fn map_grey_pixels(&self, values: impl Iterator<Item = f32>, out: &mut Vec<u8>) {
-        let scale = self.exposure_scale();
-        match self.quantise {
-            Quantise::Truncate => {
-                values.for_each(|v| out.extend([curves::quantise_truncate(self.encode_scaled([v; 3], scale)[0]); 3]))
-            }
-            Quantise::Round => {
-                values.for_each(|v| out.extend([curves::quantise_round(self.encode_scaled([v; 3], scale)[0]); 3]))
-            }
+        let start = out.len();
+        self.map_pixels(values.map(|v| [v; 3]), out);
+        for pixel in out[start..].chunks_exact_mut(3) {
+            pixel[1] = pixel[0];
+            pixel[2] = pixel[0];
         }
     }
 }
