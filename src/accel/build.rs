@@ -7,12 +7,10 @@
 //! subtrees are built on other threads; the result does not depend on which.
 
 use crate::geometry::Aabb;
+use bins::{BINS, Binner, Bins, cheapest_plane};
 use glam::Vec3A;
 use partition::{median_split, partition};
 use rayon::prelude::*;
-
-/// Most centroid bins per axis.
-const BINS: usize = 32;
 
 /// Bins for a node of `n` items: 4 + n/20, at most [`BINS`] (Embree's rule: a node of
 /// 100 items gains little from 32 planes, and most nodes are small, so the planes'
@@ -195,15 +193,17 @@ pub(super) fn build(mut boxes: Vec<Aabb>, costs: &Costs) -> (Option<Tree>, Vec<u
     let mut ids: Vec<u32> = (0..boxes.len() as u32).collect();
     let extent = Extent::of(&boxes);
     let items = Items { boxes: &mut boxes, ids: &mut ids };
-    let tree = (items.len() > 0).then(|| subtree(items, 0, 0, costs, extent));
+    let mut bins = Bins::EMPTY;
+    let tree = (items.len() > 0).then(|| subtree(items, 0, 0, costs, extent, &mut bins));
     (tree, ids)
 }
 
 /// The tree over `items` (whose extent is `extent`), stored from `offset` on. Each
 /// split's partition measures both sides' extents, so no node scans its items twice.
-fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, extent: Extent) -> Tree {
+/// `bins` is scratch for the binning, handed down to the subtrees built on this thread.
+fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, extent: Extent, bins: &mut Bins) -> Tree {
     let Extent { bounds, centroids } = extent;
-    let split = if depth < SAH_DEPTH { sah_split(&mut items, &bounds, &centroids, costs) } else { None };
+    let split = if depth < SAH_DEPTH { sah_split(&mut items, &bounds, &centroids, costs, bins) } else { None };
     let (mid, left_extent, right_extent) = match split {
         Some(split) => split,
         // The SAH preferred a leaf, or no plane separated the centroids.
@@ -220,92 +220,31 @@ fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, exten
     let right_offset = offset + mid as u32;
     let children = if left.len() + right.len() >= PARALLEL_SUBTREE {
         rayon::join(
-            || subtree(left, offset, depth + 1, costs, left_extent),
-            || subtree(right, right_offset, depth + 1, costs, right_extent),
+            || subtree(left, offset, depth + 1, costs, left_extent, bins),
+            || {
+                let mut own_bins = Bins::EMPTY;
+                subtree(right, right_offset, depth + 1, costs, right_extent, &mut own_bins)
+            },
         )
     } else {
         (
-            subtree(left, offset, depth + 1, costs, left_extent),
-            subtree(right, right_offset, depth + 1, costs, right_extent),
+            subtree(left, offset, depth + 1, costs, left_extent, bins),
+            subtree(right, right_offset, depth + 1, costs, right_extent, bins),
         )
     };
     Tree::inner(bounds, [children.0, children.1])
 }
 
-/// Per-axis bin boxes and counts.
-#[derive(Clone, Copy)]
-struct Bins {
-    bounds: [[Aabb; BINS]; 3],
-    counts: [[u32; BINS]; 3],
-}
-
-impl Bins {
-    const EMPTY: Bins = Bins { bounds: [[Aabb::EMPTY; BINS]; 3], counts: [[0; BINS]; 3] };
-
-    fn merge(mut self, other: &Bins) -> Bins {
-        for axis in 0..3 {
-            for b in 0..BINS {
-                self.bounds[axis][b] = self.bounds[axis][b].union(other.bounds[axis][b]);
-                self.counts[axis][b] += other.counts[axis][b];
-            }
-        }
-        self
-    }
-}
-
-/// Maps centroids to bins: `⌊(c − min)·scale⌋`, clamped to `count − 1`.
-#[derive(Clone, Copy)]
-struct Binner {
-    min: Vec3A,
-    scale: Vec3A,
-    count: usize,
-}
-
-impl Binner {
-    /// The bins of a box's centre on the three axes (one 4-wide multiply: the same
-    /// bits per axis as three scalar ones).
-    #[inline]
-    fn bins(&self, item: &Aabb) -> [usize; 3] {
-        // Clamped in f32 first (maxps/minps; NaN and −∞ → 0, +∞ → the last bin, as the
-        // saturating cast and `min` gave), so the three casts are cheap truncations of
-        // values in 0..count: the plain casts were the hottest line of the build on
-        // 10M triangles. The same bins for every input, so the same tree.
-        let last = Vec3A::splat((self.count - 1) as f32);
-        let position = ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(last);
-        truncate(position).map(|bin| bin as usize % BINS)
-    }
-
-    fn fill(&self, items: &[Aabb]) -> Bins {
-        let mut bins = Bins::EMPTY;
-        for item in items {
-            for (axis, b) in self.bins(item).into_iter().enumerate() {
-                bins.bounds[axis][b] = bins.bounds[axis][b].union(*item);
-                bins.counts[axis][b] += 1;
-            }
-        }
-        bins
-    }
-}
-
-/// `x`'s lanes, each in `0..BINS` (not NaN), truncated to integers: one `cvttps2dq`
-/// on x86-64 where three `as` casts each check for NaN and saturation, which the
-/// compiler cannot see are impossible here (5–9 % of a one-thread 1M build); the same
-/// values either way.
-#[inline(always)]
-fn truncate(x: Vec3A) -> [u32; 3] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let [a, b, c, _] = <[i32; 4]>::from(safe_arch::truncate_m128_to_m128i(safe_arch::m128(x.into())));
-        [a as u32, b as u32, c as u32]
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    x.to_array().map(|x| x as u32)
-}
-
 /// Partitions `items` by the cheapest binned-SAH split and returns the split point and
 /// both sides' extents, or `None` when a leaf is cheaper or no plane separates the
 /// centroids.
-fn sah_split(items: &mut Items<'_>, bounds: &Aabb, centroids: &Aabb, costs: &Costs) -> Option<(usize, Extent, Extent)> {
+fn sah_split(
+    items: &mut Items<'_>,
+    bounds: &Aabb,
+    centroids: &Aabb,
+    costs: &Costs,
+    bins: &mut Bins,
+) -> Option<(usize, Extent, Extent)> {
     let n = items.len();
     if n <= 1 {
         return None;
@@ -313,58 +252,30 @@ fn sah_split(items: &mut Items<'_>, bounds: &Aabb, centroids: &Aabb, costs: &Cos
     let extent = centroids.max - centroids.min;
     let count = bin_count(n);
     let scale = Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(count as f32 * 0.999_99) / extent, Vec3A::ZERO);
-    let binner = Binner { min: centroids.min, scale, count };
-    let bins = if n >= PARALLEL_BINNING {
-        items
+    let binner = Binner::new(centroids.min, scale, count);
+    if n >= PARALLEL_BINNING {
+        *bins = items
             .boxes
             .par_chunks(PARALLEL_BINNING / 4)
-            .map(|chunk| binner.fill(chunk))
-            .reduce(|| Bins::EMPTY, |a, b| a.merge(&b))
+            .map(|chunk| {
+                let mut chunk_bins = Bins::EMPTY;
+                binner.fill(chunk, &mut chunk_bins);
+                chunk_bins
+            })
+            .reduce(|| Bins::EMPTY, |a, b| a.merge(&b));
     } else {
-        binner.fill(items.boxes)
-    };
-    let (cost, axis, split_bin) = cheapest_plane(&bins, count, &extent, costs)?;
+        binner.fill(items.boxes, bins);
+    }
+    let (cost, axis, split_bin) = cheapest_plane(bins, count, &extent, costs)?;
     let split_cost = costs.traversal + cost / bounds.half_area().max(f32::MIN_POSITIVE);
     if split_cost >= costs.leaf(n) && n <= costs.max_leaf {
         return None;
     }
-    let (mid, left, right) = partition(items, |item| binner.bins(item)[axis] < split_bin);
+    let (mid, left, right) = partition(items, |item| binner.below(item, split_bin) & (1 << axis) != 0);
     (mid > 0 && mid < n).then_some((mid, left, right))
 }
 
-/// The plane (axis, first bin of the right side) with the lowest unnormalised SAH cost
-/// among the first `count` bins.
-fn cheapest_plane(bins: &Bins, count: usize, extent: &Vec3A, costs: &Costs) -> Option<(f32, usize, usize)> {
-    let bins_used = count;
-    let mut best: Option<(f32, usize, usize)> = None;
-    for axis in (0..3).filter(|&axis| extent[axis] > 0.0) {
-        let (bounds, counts) = (&bins.bounds[axis], &bins.counts[axis]);
-        // Sweep from the right for every suffix's area and count.
-        let mut right_cost = [0.0f32; BINS];
-        let mut right_count = [0u32; BINS];
-        let (mut acc, mut count) = (Aabb::EMPTY, 0);
-        for b in (1..bins_used).rev() {
-            acc = acc.union(bounds[b]);
-            count += counts[b];
-            right_cost[b] = acc.half_area() * costs.leaf(count as usize);
-            right_count[b] = count;
-        }
-        let (mut acc, mut count) = (Aabb::EMPTY, 0);
-        for b in 0..bins_used - 1 {
-            acc = acc.union(bounds[b]);
-            count += counts[b];
-            if count == 0 || right_count[b + 1] == 0 {
-                continue;
-            }
-            let cost = acc.half_area() * costs.leaf(count as usize) + right_cost[b + 1];
-            if best.is_none_or(|(c, _, _)| cost < c) {
-                best = Some((cost, axis, b + 1));
-            }
-        }
-    }
-    best
-}
-
+mod bins;
 mod partition;
 #[cfg(test)]
 mod tests;

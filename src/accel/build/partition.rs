@@ -63,25 +63,31 @@ fn partition_branching(items: &mut Items<'_>, left: impl Fn(&Aabb) -> bool) -> (
 /// the first right one, a right item writes itself back.
 fn partition_branch_free(items: &mut Items<'_>, left: impl Fn(&Aabb) -> bool) -> (usize, Extent, Extent) {
     let mut mid = 0;
-    let mut sides = [Extent::EMPTY; 2];
+    let (mut l, mut r) = (Extent::EMPTY, Extent::EMPTY);
     for i in 0..items.len() {
         let (item, first_right) = (items.boxes[i], items.boxes[mid]);
         let (id, first_right_id) = (items.ids[i], items.ids[mid]);
         let is_left = left(&item);
-        let side = &mut sides[usize::from(!is_left)];
-        *side = side.add(&item);
         let mask = BVec3A::splat(is_left);
         let pick = |a: &Aabb, b: &Aabb| Aabb {
             min: Vec3A::select(mask, a.min, b.min),
             max: Vec3A::select(mask, a.max, b.max),
         };
+        // Both sides grown and one kept: an extent picked by index lived in memory,
+        // and each item's union waited for the previous one's store.
+        let (grown_l, grown_r) = (l.add(&item), r.add(&item));
+        let pick_extent = |a: Extent, b: Extent| Extent {
+            bounds: pick(&a.bounds, &b.bounds),
+            centroids: pick(&a.centroids, &b.centroids),
+        };
+        l = pick_extent(grown_l, l);
+        r = pick_extent(r, grown_r);
         items.boxes[i] = pick(&first_right, &item);
         items.ids[i] = if is_left { first_right_id } else { id };
         items.boxes[mid] = pick(&item, &first_right);
         items.ids[mid] = if is_left { id } else { first_right_id };
         mid += usize::from(is_left);
     }
-    let [l, r] = sides;
     (mid, l, r)
 }
 

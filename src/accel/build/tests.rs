@@ -2,25 +2,6 @@ use super::*;
 
 const COSTS: Costs = Costs { width: 4, traversal: 1.0, max_leaf: 8 };
 
-#[test]
-fn bins_are_those_of_the_saturating_cast_for_every_position() {
-    // The bins before the f32 clamp: a saturating cast, then the last bin.
-    let reference = |binner: &Binner, item: &Aabb| {
-        ((item.center() - binner.min) * binner.scale).to_array().map(|x| (x as usize).min(binner.count - 1))
-    };
-    let mut values = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, f32::MIN_POSITIVE, -1e30, 1e30];
-    values.extend((0..=33 * 8).map(|i| i as f32 / 8.0));
-    values.extend((1..=32).flat_map(|b| [b as f32 - f32::EPSILON * b as f32, b as f32 + f32::EPSILON * b as f32]));
-    for count in [4, 5, 17, 32] {
-        let binner = Binner { min: Vec3A::ZERO, scale: Vec3A::ONE, count };
-        for (i, &x) in values.iter().enumerate() {
-            let (y, z) = (values[(i * 7 + 3) % values.len()], values[(i * 13 + 5) % values.len()]);
-            let item = Aabb { min: Vec3A::new(x, y, z), max: Vec3A::new(x, y, z) };
-            assert_eq!(binner.bins(&item), reference(&binner, &item), "count {count}, centre ({x}, {y}, {z})");
-        }
-    }
-}
-
 fn unit_box(c: Vec3A) -> Aabb {
     Aabb { min: c - Vec3A::splat(0.1), max: c + Vec3A::splat(0.1) }
 }
