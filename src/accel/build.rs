@@ -39,8 +39,17 @@ pub(super) struct Costs {
 }
 
 impl Costs {
+    #[inline]
     fn leaf(&self, n: usize) -> f32 {
-        n.div_ceil(self.width) as f32
+        // The widths used (4, 1) are powers of two: a shift, not the integer division
+        // `div_ceil` compiles to for a width known only at run time, which was a
+        // sixth of the planes' sweep. The same quotient.
+        let tests = if self.width.is_power_of_two() {
+            (n + self.width - 1) >> self.width.trailing_zeros()
+        } else {
+            n.div_ceil(self.width)
+        };
+        tests as f32
     }
 }
 

@@ -18,12 +18,14 @@ pub(super) struct Bins {
 impl Bins {
     pub(super) const EMPTY: Bins = Bins { bounds: [[Aabb::EMPTY; BINS]; 3], counts: [[0; BINS]; 3] };
 
+    #[inline]
     pub(super) fn merge(mut self, other: &Bins) -> Bins {
         self.absorb(other, BINS);
         self
     }
 
     /// Adds `other`'s first `count` bins of each axis to this one's.
+    #[inline]
     fn absorb(&mut self, other: &Bins, count: usize) {
         for axis in 0..3 {
             for b in 0..count.min(BINS) {
@@ -35,6 +37,7 @@ impl Bins {
 
     /// Empties the first `count` bins of each axis, all a node of that many bins uses:
     /// a whole `Bins::EMPTY` (3.4 kB) copied per node cost 2 % of a build.
+    #[inline]
     fn reset(&mut self, count: usize) {
         for axis in 0..3 {
             self.bounds[axis].iter_mut().take(count).for_each(|b| *b = Aabb::EMPTY);
@@ -56,6 +59,7 @@ pub(super) struct Binner {
 }
 
 impl Binner {
+    #[inline]
     pub(super) fn new(min: Vec3A, scale: Vec3A, count: usize) -> Binner {
         Binner { min, scale, count, last: Vec3A::splat((count - 1) as f32) }
     }
@@ -83,6 +87,7 @@ impl Binner {
     }
 
     /// Bins `items` into the first `count` bins of `bins` (what was there is dropped).
+    #[inline]
     pub(super) fn fill(&self, items: &[Aabb], bins: &mut Bins) {
         bins.reset(self.count);
         // Two sets of bins, alternate items in each: neighbouring items of an ordered
@@ -154,26 +159,28 @@ fn truncate(x: Vec3A) -> [u32; 3] {
 
 /// The plane (axis, first bin of the right side) with the lowest unnormalised SAH cost
 /// among the first `count` bins.
+#[inline]
 pub(super) fn cheapest_plane(bins: &Bins, count: usize, extent: &Vec3A, costs: &Costs) -> Option<(f32, usize, usize)> {
-    let bins_used = count;
+    let bins_used = count.min(BINS);
     let mut best: Option<(f32, usize, usize)> = None;
+    // Every suffix's cost, written by each axis' right sweep before its left sweep reads
+    // it (so one array serves the three axes).
+    let mut right_cost = [0.0f32; BINS];
     for axis in (0..3).filter(|&axis| extent[axis] > 0.0) {
         let (bounds, counts) = (&bins.bounds[axis], &bins.counts[axis]);
-        // Sweep from the right for every suffix's area and count.
-        let mut right_cost = [0.0f32; BINS];
-        let mut right_count = [0u32; BINS];
-        let (mut acc, mut count) = (Aabb::EMPTY, 0);
+        let (mut acc, mut count) = (Aabb::EMPTY, 0u32);
         for b in (1..bins_used).rev() {
             acc = acc.union(bounds[b]);
             count += counts[b];
             right_cost[b] = acc.half_area() * costs.leaf(count as usize);
-            right_count[b] = count;
         }
+        // The suffix from b + 1 holds all items but the prefix through b.
+        let total = count + counts[0];
         let (mut acc, mut count) = (Aabb::EMPTY, 0);
         for b in 0..bins_used - 1 {
             acc = acc.union(bounds[b]);
             count += counts[b];
-            if count == 0 || right_count[b + 1] == 0 {
+            if count == 0 || count == total {
                 continue;
             }
             let cost = acc.half_area() * costs.leaf(count as usize) + right_cost[b + 1];

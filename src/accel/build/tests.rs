@@ -61,3 +61,13 @@ fn nested_boxes_keep_the_depth_bounded() {
     assert!(depth <= SAH_DEPTH + 13, "depth {depth}");
     assert!(build(Vec::new(), &COSTS).0.is_none());
 }
+
+#[test]
+fn a_leaf_costs_its_tests_at_every_width() {
+    for width in 1..=8 {
+        let costs = Costs { width, traversal: 1.0, max_leaf: 8 };
+        for n in 0..200 {
+            assert_eq!(costs.leaf(n), n.div_ceil(width) as f32, "{n} primitives, {width} at a time");
+        }
+    }
+}
