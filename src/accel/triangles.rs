@@ -7,10 +7,13 @@
 //! order with a strict `<` finds the same hit.
 
 use super::build::Costs;
-use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, LeafSlots, TooLarge};
+use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
 use super::packet::{BoxRays, PACKET, PacketAny, PacketBox, PacketClosest};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
+use pack::{Lanes, pack, pack_blocks};
 use rayon::prelude::*;
+
+mod pack;
 
 /// Up to this many blocks are scanned one by one: a tree costs more than it saves.
 const LINEAR_MAX_BLOCKS: usize = 2;
@@ -49,19 +52,13 @@ impl Triangles {
         }
         let bounds: Vec<Aabb> = triangles.par_iter().map(Triangle::bounds).collect();
         let plan = Bvh4::plan(bounds, &COSTS)?;
-        // Filled in parallel: the first touch of 40 MB of blocks (1M triangles) is
-        // mostly page faults, which would otherwise come one by one in the layout.
-        let mut blocks: Vec<Triangle4> = (0..plan.items()).into_par_iter().map(|_| Triangle4::pack(&[])).collect();
         let mut sources = vec![u32::MAX; plan.items() * 4];
-        let slots = BlockSlots { blocks: &mut blocks, sources: &mut sources };
-        let bvh = plan.finish(slots, |ids, slots| {
-            for ((block, lanes), chunk) in
-                slots.blocks.iter_mut().zip(slots.sources.chunks_exact_mut(4)).zip(ids.chunks(4))
-            {
-                *block = pack(triangles, chunk);
-                lanes[..chunk.len()].copy_from_slice(chunk);
+        let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
+            for (block, chunk) in lanes.chunks_exact_mut(4).zip(ids.chunks(4)) {
+                block[..chunk.len()].copy_from_slice(chunk);
             }
         })?;
+        let blocks = pack_blocks(triangles, &sources);
         Ok(Triangles { blocks, sources, bvh: Some(bvh) })
     }
 
@@ -344,28 +341,6 @@ impl AnyLeaves for Any<'_> {
         self.found = hit.map(|i| first + i as u32);
         hit.is_some()
     }
-}
-
-/// Blocks and their lanes' sources, cut alike.
-struct BlockSlots<'a> {
-    blocks: &'a mut [Triangle4],
-    sources: &'a mut [u32],
-}
-
-impl LeafSlots for BlockSlots<'_> {
-    fn split_at(self, items: usize) -> (Self, Self) {
-        let (blocks, other_blocks) = self.blocks.split_at_mut(items);
-        let (sources, other_sources) = self.sources.split_at_mut(items * 4);
-        (BlockSlots { blocks, sources }, BlockSlots { blocks: other_blocks, sources: other_sources })
-    }
-}
-
-fn pack(triangles: &[Triangle], ids: &[u32]) -> Triangle4 {
-    let mut lanes = [Triangle { v: [glam::Vec3A::NAN; 3] }; 4];
-    for (lane, &id) in ids.iter().take(4).enumerate() {
-        lanes[lane] = triangles[id as usize];
-    }
-    Triangle4::pack(&lanes[..ids.len().min(4)])
 }
 
 #[cfg(test)]
