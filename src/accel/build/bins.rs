@@ -79,7 +79,7 @@ impl Binner {
     /// Bits 0–2: the axes on which `item`'s centre falls in a bin below `split`, i.e.
     /// `bins(item)[axis] < split` for each axis, from the same lanes; the partition
     /// needs one axis, and taking it from the three bins cost a store and a reload per
-    /// item (a fifth of a one-thread build).
+    /// item (the partition's hottest lines in a one-thread build).
     #[inline(always)]
     pub(super) fn below(&self, item: &Aabb, split: usize) -> u32 {
         let position = ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(self.last);
