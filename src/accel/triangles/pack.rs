@@ -4,7 +4,8 @@ use super::super::bvh4::LeafSlots;
 use crate::geometry::{Triangle, Triangle4};
 use rayon::prelude::*;
 
-/// Blocks packed this many blocks ahead of their triangles' prefetch.
+/// How far ahead, in blocks, the triangles are prefetched: the block packed now
+/// prefetches those of the block this many further on.
 const PREFETCH_AHEAD: usize = 8;
 
 /// The lanes' input indices of the blocks, four per block (a leaf item), cut by blocks.
