@@ -10,7 +10,7 @@ use super::build::Costs;
 use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
 use super::packet::{BoxRays, PACKET, PacketAny, PacketBox, PacketClosest};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
-use pack::{Lanes, pack, pack_blocks};
+use pack::{Lanes, pack_blocks};
 use rayon::prelude::*;
 
 mod pack;
@@ -42,13 +42,12 @@ pub struct Triangles {
 impl Triangles {
     /// Packs `triangles` (a BVH over them when there are more than a few).
     pub fn new(triangles: &[Triangle]) -> Result<Triangles, TooLarge> {
-        let mut set = Triangles::default();
         if triangles.len() <= LINEAR_MAX_BLOCKS * 4 {
-            let ids: Vec<u32> = (0..triangles.len() as u32).collect();
-            for chunk in ids.chunks(4) {
-                set.push_block(triangles, chunk);
-            }
-            return Ok(set);
+            // The input order, padded to whole blocks.
+            let slots = triangles.len().div_ceil(4) * 4;
+            let sources: Vec<u32> =
+                (0..slots as u32).map(|s| if (s as usize) < triangles.len() { s } else { u32::MAX }).collect();
+            return Ok(Triangles { blocks: pack_blocks(triangles, &sources), sources, bvh: None });
         }
         let bounds: Vec<Aabb> = triangles.par_iter().map(Triangle::bounds).collect();
         let plan = Bvh4::plan(bounds, &COSTS)?;
@@ -60,11 +59,6 @@ impl Triangles {
         })?;
         let blocks = pack_blocks(triangles, &sources);
         Ok(Triangles { blocks, sources, bvh: Some(bvh) })
-    }
-
-    fn push_block(&mut self, triangles: &[Triangle], ids: &[u32]) {
-        self.blocks.push(pack(triangles, ids));
-        self.sources.extend((0..4).map(|lane| ids.get(lane).copied().unwrap_or(u32::MAX)));
     }
 
     /// True if there is no triangle.

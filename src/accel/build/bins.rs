@@ -68,12 +68,17 @@ impl Binner {
     /// bits per axis as three scalar ones).
     #[inline]
     pub(super) fn bins(&self, item: &Aabb) -> [usize; 3] {
-        // Clamped in f32 first (maxps/minps; NaN and −∞ → 0, +∞ → the last bin, as the
-        // saturating cast and `min` gave), so the three casts are cheap truncations of
-        // values in 0..count: the plain casts were the hottest line of the build on
-        // 10M triangles. The same bins for every input, so the same tree.
-        let position = ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(self.last);
-        truncate(position).map(|bin| bin as usize % BINS)
+        truncate(self.position(item)).map(|bin| bin as usize % BINS)
+    }
+
+    /// `item`'s centre in bin units, clamped to `0..=count − 1` in f32 (maxps/minps;
+    /// NaN and −∞ → 0, +∞ → the last bin, as the saturating cast and `min` gave), so
+    /// that truncating it is one cheap conversion: the plain casts were the hottest
+    /// line of the build on 10M triangles. The same bins for every input, so the same
+    /// tree.
+    #[inline(always)]
+    fn position(&self, item: &Aabb) -> Vec3A {
+        ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(self.last)
     }
 
     /// Bits 0–2: the axes on which `item`'s centre falls in a bin below `split`, i.e.
@@ -82,8 +87,7 @@ impl Binner {
     /// item (the partition's hottest lines in a one-thread build).
     #[inline(always)]
     pub(super) fn below(&self, item: &Aabb, split: usize) -> u32 {
-        let position = ((item.center() - self.min) * self.scale).max(Vec3A::ZERO).min(self.last);
-        below(position, split)
+        below(self.position(item), split)
     }
 
     /// Bins `items` into the first `count` bins of `bins` (what was there is dropped).

@@ -53,7 +53,7 @@ fn prefetch(triangles: &[Triangle], ids: &[u32]) {
 }
 
 /// The block of triangles `ids` (at most four; missing lanes never hit).
-pub(super) fn pack(triangles: &[Triangle], ids: &[u32]) -> Triangle4 {
+fn pack(triangles: &[Triangle], ids: &[u32]) -> Triangle4 {
     let mut lanes = [Triangle { v: [glam::Vec3A::NAN; 3] }; 4];
     for (lane, &id) in ids.iter().take(4).enumerate() {
         lanes[lane] = triangles[id as usize];
