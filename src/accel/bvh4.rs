@@ -116,12 +116,21 @@ pub trait ClosestLeaves {
     /// Tests leaf items `first..first + count`; returns the distance of a hit it
     /// accepted (at most `t_max`), which becomes the traversal's new `t_max`.
     fn test(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
+
+    /// Starts loading the leaf whose items begin at `first` (a hint: no result may
+    /// depend on it).
+    #[inline(always)]
+    fn prefetch(&self, _first: u32) {}
 }
 
 /// The leaf test of an any-hit traversal.
 pub trait AnyLeaves {
     /// True if any of leaf items `first..first + count` blocks the ray.
     fn test(&mut self, first: u32, count: u32) -> bool;
+
+    /// As [`ClosestLeaves::prefetch`].
+    #[inline(always)]
+    fn prefetch(&self, _first: u32) {}
 }
 
 impl<F: FnMut(u32, u32, f32) -> Option<f32>> ClosestLeaves for F {
@@ -203,7 +212,7 @@ impl Bvh4 {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
                 let (dist, mut mask) = ray.enter(node, t_max);
-                self.prefetch_children(node, mask);
+                self.prefetch_children(node, mask, |first| leaf.prefetch(first));
                 if mask != 0 {
                     let a = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -243,29 +252,32 @@ impl Bvh4 {
         }
     }
 
-    /// Starts loading the inner children in `mask` (both cache lines of each) while the
-    /// ray goes on: on big meshes nearly every node visit misses the cache. Only where
-    /// the ray enters two or more: a single child is read at once anyway, and coherent
-    /// rays, whose nodes are in the cache, mostly enter one (prefetching those too cost
-    /// the 1M height field's primary rays 8–14 %). A hint only: no result depends on it.
+    /// Starts loading the children in `mask` while the ray goes on: inner children's
+    /// two cache lines each, and each leaf child's first item through `prefetch_leaf`
+    /// (on the 1M soup and slivers a third of random rays' time was the first load of
+    /// a leaf's triangle block, as much as the node loads). On big meshes nearly every
+    /// node visit misses the cache. Only where the ray enters two or more: a single
+    /// child is read at once anyway, and coherent rays, whose nodes are in the cache,
+    /// mostly enter one (prefetching those too cost the 1M height field's primary rays
+    /// 8–14 %). A hint only: no result depends on it.
     #[inline(always)]
-    fn prefetch_children(&self, node: &Node4, mask: u32) {
+    fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
         #[cfg(target_arch = "x86_64")]
         if mask & mask.wrapping_sub(1) != 0 {
             let mut mask = mask;
             while mask != 0 {
                 let child = node.child[mask.trailing_zeros() as usize];
                 mask &= mask - 1;
-                if child & LEAF == 0
-                    && let Some(next) = self.nodes.get(child as usize)
-                {
+                if child & LEAF != 0 {
+                    prefetch_leaf(leaf_first(child));
+                } else if let Some(next) = self.nodes.get(child as usize) {
                     safe_arch::prefetch_t0(next);
                     safe_arch::prefetch_t0(&next.bounds[1][1]);
                 }
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        let _ = (node, mask);
+        let _ = (node, mask, prefetch_leaf);
     }
 
     /// True as soon as `leaf` reports a hit in a leaf the ray reaches.
@@ -287,7 +299,7 @@ impl Bvh4 {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
                 let (_, mut mask) = ray.enter(node, t_max);
-                self.prefetch_children(node, mask);
+                self.prefetch_children(node, mask, |first| leaf.prefetch(first));
                 if mask != 0 {
                     current = node.child[mask.trailing_zeros() as usize];
                     mask &= mask - 1;

@@ -244,6 +244,22 @@ impl ClosestLeaves for Closest<'_> {
         }
         accepted
     }
+
+    #[inline(always)]
+    fn prefetch(&self, first: u32) {
+        prefetch_block(self.blocks, first);
+    }
+}
+
+/// Starts loading block `first` (its three cache lines).
+#[inline(always)]
+fn prefetch_block(blocks: &[Triangle4], first: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(block) = blocks.get(first as usize) {
+        block.prefetch();
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (blocks, first);
 }
 
 impl Closest<'_> {
@@ -334,6 +350,11 @@ impl AnyLeaves for Any<'_> {
         let hit = blocks.iter().position(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0);
         self.found = hit.map(|i| first + i as u32);
         hit.is_some()
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, first: u32) {
+        prefetch_block(self.blocks, first);
     }
 }
 
