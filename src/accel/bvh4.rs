@@ -256,14 +256,15 @@ impl Bvh4 {
     /// two cache lines each, and each leaf child's first item through `prefetch_leaf`
     /// (on the 1M soup and slivers a third of random rays' time was the first load of
     /// a leaf's triangle block, as much as the node loads). On big meshes nearly every
-    /// node visit misses the cache. Only where the ray enters two or more: a single
-    /// child is read at once anyway, and coherent rays, whose nodes are in the cache,
-    /// mostly enter one (prefetching those too cost the 1M height field's primary rays
-    /// 8–14 %). A hint only: no result depends on it.
+    /// node visit misses the cache. Every child entered, a single one too: its address
+    /// is known here, before the branches that lead to its load. (Single children were
+    /// once left out because prefetching them cost the 1M height field's primary rays
+    /// 8–14 %; measured again with the leaves, 4 %, for 5–13 % on every mesh's random
+    /// rays.) A hint only: no result depends on it.
     #[inline(always)]
     fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
         #[cfg(target_arch = "x86_64")]
-        if mask & mask.wrapping_sub(1) != 0 {
+        {
             let mut mask = mask;
             while mask != 0 {
                 let child = node.child[mask.trailing_zeros() as usize];
