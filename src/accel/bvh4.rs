@@ -262,7 +262,7 @@ impl Bvh4 {
     /// 8–14 %; measured again with the leaves, 4 %, for 5–13 % on every mesh's random
     /// rays.) A hint only: no result depends on it.
     #[inline(always)]
-    fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
+    pub(super) fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
         #[cfg(target_arch = "x86_64")]
         {
             let mut mask = mask;

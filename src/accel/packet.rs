@@ -109,12 +109,20 @@ pub(super) trait PacketClosest {
     /// Tests leaf items `first..first + count` for ray `ray`; returns the distance of
     /// a hit it accepted (at most `t_max`).
     fn test(&mut self, ray: usize, first: u32, count: u32, t_max: f32) -> Option<f32>;
+
+    /// As [`super::bvh4::ClosestLeaves::prefetch`].
+    #[inline(always)]
+    fn prefetch(&self, _first: u32) {}
 }
 
 /// The any-hit leaf test of a packet.
 pub(super) trait PacketAny {
     /// True if one of leaf items `first..first + count` blocks ray `ray`.
     fn test(&mut self, ray: usize, first: u32, count: u32) -> bool;
+
+    /// As [`super::bvh4::ClosestLeaves::prefetch`].
+    #[inline(always)]
+    fn prefetch(&self, _first: u32) {}
 }
 
 /// Mask of the slots of `node` that hold leaves.
@@ -141,6 +149,7 @@ impl Bvh4 {
             // Leaves are tested from their parent, so `current` is always a node.
             let node = &self.nodes[current as usize];
             let (dist, mask) = packet.enter(node, t_far);
+            self.prefetch_children(node, mask, |first| leaves.prefetch(first));
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
                 for (i, ray) in rays.get().iter().enumerate() {
@@ -208,6 +217,7 @@ impl Bvh4 {
         loop {
             let node = &self.nodes[current as usize];
             let (_, mask) = packet.enter(node, t_far);
+            self.prefetch_children(node, mask, |first| leaves.prefetch(first));
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
                 for (i, ray) in rays.get().iter().enumerate() {

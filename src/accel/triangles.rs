@@ -324,12 +324,22 @@ impl PacketClosest for PerRay<'_, Closest<'_>> {
     fn test(&mut self, ray: usize, first: u32, count: u32, t_max: f32) -> Option<f32> {
         self.leaf(ray)?.test(first, count, t_max)
     }
+
+    #[inline(always)]
+    fn prefetch(&self, first: u32) {
+        prefetch_block(self.leaves[0].blocks, first);
+    }
 }
 
 impl PacketAny for PerRay<'_, Any<'_>> {
     #[inline(always)]
     fn test(&mut self, ray: usize, first: u32, count: u32) -> bool {
         self.leaf(ray).is_some_and(|leaf| leaf.test(first, count))
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, first: u32) {
+        prefetch_block(self.leaves[0].blocks, first);
     }
 }
 
