@@ -44,6 +44,17 @@ pub(super) struct Node4 {
 impl Node4 {
     const EMPTY: Node4 = Node4 { bounds: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]], child: [0; 4] };
 
+    /// Starts loading both of the node's cache lines. A hint only; nothing on other
+    /// targets.
+    #[inline(always)]
+    fn prefetch(&self) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            safe_arch::prefetch_t0(self);
+            safe_arch::prefetch_t0(&self.bounds[1][1]);
+        }
+    }
+
     fn set(&mut self, slot: usize, bounds: &Aabb, child: u32) {
         for axis in 0..3 {
             self.bounds[0][axis][slot] = bounds.min[axis];
@@ -263,22 +274,16 @@ impl Bvh4 {
     /// rays.) A hint only: no result depends on it.
     #[inline(always)]
     pub(super) fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            let mut mask = mask;
-            while mask != 0 {
-                let child = node.child[mask.trailing_zeros() as usize];
-                mask &= mask - 1;
-                if child & LEAF != 0 {
-                    prefetch_leaf(leaf_first(child));
-                } else if let Some(next) = self.nodes.get(child as usize) {
-                    safe_arch::prefetch_t0(next);
-                    safe_arch::prefetch_t0(&next.bounds[1][1]);
-                }
+        let mut mask = mask;
+        while mask != 0 {
+            let child = node.child[mask.trailing_zeros() as usize];
+            mask &= mask - 1;
+            if child & LEAF != 0 {
+                prefetch_leaf(leaf_first(child));
+            } else if let Some(next) = self.nodes.get(child as usize) {
+                next.prefetch();
             }
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = (node, mask, prefetch_leaf);
     }
 
     /// True as soon as `leaf` reports a hit in a leaf the ray reaches.

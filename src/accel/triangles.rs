@@ -251,15 +251,12 @@ impl ClosestLeaves for Closest<'_> {
     }
 }
 
-/// Starts loading block `first` (its three cache lines).
+/// Starts loading block `first`.
 #[inline(always)]
 fn prefetch_block(blocks: &[Triangle4], first: u32) {
-    #[cfg(target_arch = "x86_64")]
     if let Some(block) = blocks.get(first as usize) {
         block.prefetch();
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (blocks, first);
 }
 
 impl Closest<'_> {

@@ -80,13 +80,14 @@ impl Hit4 {
 
 impl Triangle4 {
     /// Starts loading the block's cache lines (144 bytes from a 16-byte boundary: three
-    /// lines, at 0, 64 and 128 bytes from its start). A hint only.
-    #[cfg(target_arch = "x86_64")]
+    /// lines, at 0, 64 and 128 bytes from its start). A hint only; nothing on other
+    /// targets.
     #[inline(always)]
     pub fn prefetch(&self) {
-        safe_arch::prefetch_t0(&self.v[0][0]);
-        safe_arch::prefetch_t0(&self.v[1][1]);
-        safe_arch::prefetch_t0(&self.v[2][2]);
+        #[cfg(target_arch = "x86_64")]
+        for corner in [&self.v[0][0], &self.v[1][1], &self.v[2][2]] {
+            safe_arch::prefetch_t0(corner);
+        }
     }
 
     /// Packs up to four triangles; missing lanes get NaN corners (never hit).
