@@ -2,7 +2,8 @@
 //! gives the splatting path's bits (a lone sample of weight 1 is stored as is) at a
 //! fraction of the memory and bookkeeping, which dominate small course scenes.
 
-use super::{BAND_ROWS, BandTally, Frame, traced_packet};
+use super::packet::{BandTally, traced_packet};
+use super::{BAND_ROWS, Frame};
 use crate::accel::PACKET;
 use crate::film::sample::Sample;
 use crate::film::{self, Film, Strip};
@@ -56,11 +57,7 @@ impl Frame<'_> {
             let mut tally = BandTally::new(&self.integrator);
             let mut samples = [Sample::default(); PACKET];
             for pixels in band_tiles(width, band.rows) {
-                let point = |(x, r): (u32, u32)| {
-                    // The camera's y runs bottom to top.
-                    let y = height - 1 - (rows.start + band.first_row + r);
-                    ((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32)
-                };
+                let point = pixel_centre((width, height), rows.start + band.first_row);
                 let n = traced_packet(&self.integrator, pixels.clone().map(point), &mut tally, &mut samples);
                 for ((x, r), sample) in pixels.zip(&samples[..n]) {
                     band.store((r * width + x) as usize, sample);
@@ -69,5 +66,15 @@ impl Frame<'_> {
             self.tally(tally, band.rows as usize);
         });
         film
+    }
+}
+
+/// The image point at the centre of pixel (column, row in a band whose first row is
+/// `first_row`, counted from the top) of a `width × height` image.
+pub(super) fn pixel_centre((width, height): (u32, u32), first_row: u32) -> impl Fn((u32, u32)) -> (f32, f32) + Copy {
+    move |(x, r)| {
+        // The camera's y runs bottom to top.
+        let y = height - 1 - (first_row + r);
+        ((x as f32 + 0.5) / width as f32, (y as f32 + 0.5) / height as f32)
     }
 }

@@ -15,22 +15,22 @@
 //! never by its height; [`render`] and [`render_rows`] collect the strips into a film.
 
 mod direct;
+mod packet;
+mod shared;
 mod splat;
 
 pub use direct::{CAMERA_TILE, band_tiles};
+pub use shared::{can_share_bounces, render_shared_bounces};
 
-use crate::accel::PACKET;
 use crate::adaptive::{self, AdaptiveStats};
 use crate::aov::Aov;
-use crate::film::sample::{self, Sample};
 use crate::film::{self, Film, FilmSpec, Splats, Strip};
 use crate::filter::Filter;
-use crate::geometry::Ray;
-use crate::integrator::{Integrator, OccluderHints};
+use crate::integrator::Integrator;
 use crate::sampler::SamplerKind;
 use crate::settings::RenderSettings;
 use crate::world::World;
-use glam::Vec3A;
+use packet::BandTally;
 use std::convert::Infallible;
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -350,49 +350,4 @@ fn one_sample_per_pixel(settings: &RenderSettings) -> bool {
         && settings.samples == 1
         && settings.sampler == SamplerKind::Uniform
         && matches!(settings.filter, Filter::Box { radius } if radius <= 1.0)
-}
-
-/// The camera samples at up to [`PACKET`] image points, into `out` (returns how
-/// many), with non-finite values set to 0 (`tally` gathers their rays and how many had
-/// to be sanitised): their camera rays go through the scene as a packet
-/// ([`World::intersect_packet`]: the hits of single rays), then each is shaded in turn.
-fn traced_packet(
-    integrator: &Integrator<'_>,
-    points: impl Iterator<Item = (f32, f32)>,
-    tally: &mut BandTally,
-    out: &mut [Sample; PACKET],
-) -> usize {
-    let mut rays = [Ray::new(Vec3A::ZERO, Vec3A::Z); PACKET];
-    let (mut n, mut t_min) = (0, 0.0);
-    for (ray, (u, v)) in rays.iter_mut().zip(points) {
-        (*ray, t_min) = integrator.camera_ray(u, v);
-        n += 1;
-    }
-    let mut hits = [None; PACKET];
-    integrator.world().intersect_packet(&rays[..n], t_min, f32::INFINITY, &mut hits[..n]);
-    for ((ray, hit), sample) in rays.iter().zip(hits).zip(out.iter_mut()).take(n) {
-        let raw = integrator.sample_hit(ray, hit, &mut tally.hints);
-        tally.rays += raw.rays as u64;
-        *sample = if sample::is_finite(&raw) {
-            raw
-        } else {
-            tally.non_finite += 1;
-            sample::sanitised(&raw)
-        };
-    }
-    n
-}
-
-/// What a worker keeps while it fills one band: counts for the stats, and the shadow
-/// occluder hints that carry from pixel to pixel.
-struct BandTally {
-    rays: u64,
-    non_finite: u64,
-    hints: OccluderHints,
-}
-
-impl BandTally {
-    fn new(integrator: &Integrator<'_>) -> Self {
-        BandTally { rays: 0, non_finite: 0, hints: integrator.hints() }
-    }
 }

@@ -7,7 +7,8 @@
 //! order sums are added in) is what keeps the bits independent of threads and
 //! tiling, and does not depend on how a band chose its samples.
 
-use super::{BandTally, Frame, band_layout, traced_packet};
+use super::packet::{BandTally, traced_packet};
+use super::{Frame, band_layout};
 use crate::accel::PACKET;
 use crate::film::sample::Sample;
 use crate::film::window::SplatWindow;

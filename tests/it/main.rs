@@ -24,6 +24,7 @@ mod passes;
 mod projection;
 mod readme;
 mod scene_model;
+mod shared_bounces;
 mod slurm;
 mod streaming;
 mod stress;

@@ -4,6 +4,11 @@
 //! A course command line such as
 //! `-shadows -bounces 5 -weight 0.01 -shade_back` drives it through [`RenderSettings`].
 //! The camera ray returns a [`Sample`] carrying every pass; secondary rays only colour.
+//!
+//! One trace can serve several bounce limits at once
+//! ([`Integrator::sample_hit_shared`]): the ray tree of the deepest limit holds every
+//! shallower one's (nothing but the depth decides whether a bounce is traced), so each
+//! limit's colours are summed from it by the same operations as a render of its own.
 
 use crate::aov::{Aov, DEPTH_BACKGROUND, PassSet};
 use crate::film::sample::Sample;
@@ -32,27 +37,33 @@ fn saturate(c: Vec3A) -> Vec3A {
     c.clamp(Vec3A::splat(-RADIANCE_CEILING), Vec3A::splat(RADIANCE_CEILING))
 }
 
-/// The light a hit sends back, split into the terms the passes need.
-#[derive(Debug, Clone, Copy, Default)]
-struct Shaded {
+/// Most bounce limits one trace serves ([`Integrator::sample_hit_shared`]).
+pub const SHARED_LIMITS: usize = 8;
+
+/// The light a hit sends back, split into the terms the passes need; the indirect
+/// terms once per bounce limit the trace serves (zero for a limit the hit's depth
+/// has reached).
+#[derive(Debug, Clone, Copy)]
+struct Shaded<const N: usize> {
     ambient: Vec3A,
     diffuse: Vec3A,
     specular: Vec3A,
-    reflection: Vec3A,
-    transmission: Vec3A,
+    reflection: [Vec3A; N],
+    transmission: [Vec3A; N],
     normal: Vec3A,
     shadow: f32,
 }
 
-impl Shaded {
+impl<const N: usize> Shaded<N> {
     #[inline]
     fn direct(&self) -> Vec3A {
         self.ambient + self.diffuse + self.specular
     }
 
+    /// The colour under bounce limit `limit` (an index into the trace's limits).
     #[inline]
-    fn total(&self) -> Vec3A {
-        self.direct() + self.reflection + self.transmission
+    fn total(&self, limit: usize) -> Vec3A {
+        self.direct() + self.reflection[limit] + self.transmission[limit]
     }
 }
 
@@ -122,10 +133,25 @@ impl OccluderHints {
     }
 }
 
-/// What one camera sample's recursion carries: its ray count and the worker's hints.
-struct Tally<'h> {
-    rays: u32,
+/// What one camera sample's recursion carries: the bounce limits it serves, each
+/// one's ray count, and the worker's hints.
+struct Tally<'h, const N: usize> {
+    limits: [u32; N],
+    /// The largest limit: how deep the trace goes.
+    deepest: u32,
+    /// Per limit, the rays its own render would trace: those at depths up to it.
+    rays: [u32; N],
     hints: &'h mut OccluderHints,
+}
+
+impl<const N: usize> Tally<'_, N> {
+    /// Counts a ray traced at recursion depth `depth` for every limit that reaches it.
+    #[inline]
+    fn count(&mut self, depth: u32) {
+        for (rays, &limit) in self.rays.iter_mut().zip(&self.limits) {
+            *rays += u32::from(depth <= limit);
+        }
+    }
 }
 
 /// Traces rays through a [`World`] under [`RenderSettings`].
@@ -175,24 +201,40 @@ impl<'a> Integrator<'a> {
     /// [`World::intersect`] finds it, is `hit` (traced by the caller, e.g. in a
     /// packet with its neighbours).
     pub fn sample_hit(&self, ray: &Ray, hit: Option<SurfaceHit>, hints: &mut OccluderHints) -> Sample {
+        let [sample] = self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]);
+        sample
+    }
+
+    /// [`Integrator::sample_hit`] once for each bounce limit of `limits` (any order,
+    /// repeats allowed; the settings' `bounces` is not used), from one trace as deep as
+    /// the largest: sample `i` has the bits, ray count included, that a render with
+    /// `bounces = limits[i]` gives.
+    pub fn sample_hit_shared<const N: usize>(
+        &self,
+        ray: &Ray,
+        hit: Option<SurfaceHit>,
+        hints: &mut OccluderHints,
+        limits: [u32; N],
+    ) -> [Sample; N] {
         let ray = *ray;
-        let mut rays = Tally { rays: 1, hints };
+        let deepest = limits.iter().copied().max().unwrap_or(0);
+        let mut rays = Tally { limits, deepest, rays: [1; N], hints };
         let Some(hit) = hit else {
             let background = self.world.background;
-            return Sample { beauty: background, background, depth: DEPTH_BACKGROUND, rays: 1, ..Sample::default() };
+            return [Sample { beauty: background, background, depth: DEPTH_BACKGROUND, rays: 1, ..Sample::default() }; N];
         };
         let shaded = self.shade(&ray, &hit, 0, 1.0, &mut rays);
         let material = &self.world.materials[hit.material as usize];
         // Ids only when asked for: a lookup per camera ray otherwise wasted.
         let ids = self.passes.contains(Aov::CryptoObject) || self.passes.contains(Aov::CryptoMaterial);
         let id = |table: &[u32], i: u32| if ids { table.get(i as usize).copied().unwrap_or_default() } else { 0 };
-        Sample {
-            beauty: shaded.total(),
+        let sample = Sample {
+            beauty: shaded.total(0),
             coverage: 1.0,
             background: Vec3A::ZERO,
             direct: shaded.direct(),
-            reflection: shaded.reflection,
-            transmission: shaded.transmission,
+            reflection: shaded.reflection[0],
+            transmission: shaded.transmission[0],
             diffuse_direct: shaded.diffuse,
             specular_direct: shaded.specular,
             albedo: material.diffuse.into(),
@@ -203,26 +245,51 @@ impl<'a> Integrator<'a> {
             position: (self.world.origin + hit.point.as_dvec3()).as_vec3a(),
             object_id: id(&self.world.object_ids, hit.object),
             material_id: id(&self.world.material_ids, hit.material),
-            rays: rays.rays,
-        }
+            rays: rays.rays[0],
+        };
+        std::array::from_fn(|i| Sample {
+            beauty: shaded.total(i),
+            reflection: shaded.reflection[i],
+            transmission: shaded.transmission[i],
+            rays: rays.rays[i],
+            ..sample
+        })
     }
 
-    /// The colour seen along a secondary ray.
-    fn radiance(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut Tally<'_>) -> Vec3A {
-        rays.rays += 1;
+    /// The colour seen along a secondary ray, per bounce limit.
+    fn radiance<const N: usize>(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut Tally<'_, N>) -> [Vec3A; N] {
+        rays.count(depth);
         match self.world.intersect(ray, 0.0, f32::INFINITY) {
-            Some(hit) => saturate(self.shade(ray, &hit, depth, weight, rays).total()),
-            None => self.world.background,
+            Some(hit) => {
+                let shaded = self.shade(ray, &hit, depth, weight, rays);
+                std::array::from_fn(|i| saturate(shaded.total(i)))
+            }
+            None => [self.world.background; N],
         }
     }
 
-    fn shade(&self, ray: &Ray, hit: &SurfaceHit, depth: u32, weight: f32, rays: &mut Tally<'_>) -> Shaded {
+    fn shade<const N: usize>(
+        &self,
+        ray: &Ray,
+        hit: &SurfaceHit,
+        depth: u32,
+        weight: f32,
+        rays: &mut Tally<'_, N>,
+    ) -> Shaded<N> {
         let m = &self.world.materials[hit.material as usize];
         let d = ray.dir;
         let n = if self.settings.shade_back && d.dot(hit.normal) > 0.0 { -hit.normal } else { hit.normal };
-        let mut out = Shaded { ambient: Vec3A::from(m.diffuse) * self.world.ambient, normal: n, ..Shaded::default() };
+        let mut out = Shaded {
+            ambient: Vec3A::from(m.diffuse) * self.world.ambient,
+            diffuse: Vec3A::ZERO,
+            specular: Vec3A::ZERO,
+            reflection: [Vec3A::ZERO; N],
+            transmission: [Vec3A::ZERO; N],
+            normal: n,
+            shadow: 0.0,
+        };
         self.add_direct(&mut out, d, hit, m, depth, rays);
-        if depth < self.settings.bounces {
+        if depth < rays.deepest {
             self.add_indirect(&mut out, d, hit, m, depth, weight, rays);
         }
         out
@@ -230,7 +297,15 @@ impl<'a> Integrator<'a> {
 
     /// Diffuse and specular light from every light that reaches `hit` (and the shadow
     /// fraction of a primary hit), seen along `d` with the shading normal `out.normal`.
-    fn add_direct(&self, out: &mut Shaded, d: Vec3A, hit: &SurfaceHit, m: &Material, depth: u32, rays: &mut Tally<'_>) {
+    fn add_direct<const N: usize>(
+        &self,
+        out: &mut Shaded<N>,
+        d: Vec3A,
+        hit: &SurfaceHit,
+        m: &Material,
+        depth: u32,
+        rays: &mut Tally<'_, N>,
+    ) {
         let s = &self.settings;
         let (kd, ks): (Vec3A, Vec3A) = (m.diffuse.into(), m.specular.into());
         let n = out.normal;
@@ -252,7 +327,7 @@ impl<'a> Integrator<'a> {
                 if hit.enters_enclosure(l) {
                     continue;
                 }
-                rays.rays += 1;
+                rays.count(depth);
                 let shadow_ray = spawn_ray(hit.point, hit.normal, l);
                 let hint = rays.hints.slot(light_index, depth);
                 if self.world.occluded_hinted(&shadow_ray, 0.0, inc.distance, hint) {
@@ -275,24 +350,31 @@ impl<'a> Integrator<'a> {
     }
 
     /// The mirror reflection and the refraction of a ray arriving along `d` at `hit`
-    /// with path weight `weight`, each traced while its weight stays above the cut-off.
+    /// with path weight `weight`, each traced while its weight stays above the cut-off,
+    /// and kept for the limits deeper than `depth`.
     #[allow(clippy::too_many_arguments)]
-    fn add_indirect(
+    fn add_indirect<const N: usize>(
         &self,
-        out: &mut Shaded,
+        out: &mut Shaded<N>,
         d: Vec3A,
         hit: &SurfaceHit,
         m: &Material,
         depth: u32,
         weight: f32,
-        rays: &mut Tally<'_>,
+        rays: &mut Tally<'_, N>,
     ) {
         let s = &self.settings;
+        let limits = rays.limits;
         let reflective: Vec3 = m.reflective;
         let reflect_weight = weight * s.weight_norm.of(reflective);
         if reflective != Vec3::ZERO && reflect_weight >= s.weight {
             let r = spawn_ray(hit.point, hit.normal, reflect(d, hit.normal));
-            out.reflection = Vec3A::from(reflective) * self.radiance(&r, depth + 1, reflect_weight, rays);
+            let seen = self.radiance(&r, depth + 1, reflect_weight, rays);
+            for ((term, seen), limit) in out.reflection.iter_mut().zip(seen).zip(limits) {
+                if depth < limit {
+                    *term = Vec3A::from(reflective) * seen;
+                }
+            }
         }
         let transparent: Vec3 = m.transparent;
         let transmit_weight = weight * s.weight_norm.of(transparent);
@@ -301,73 +383,16 @@ impl<'a> Integrator<'a> {
             let (n_t, eta) = if d.dot(hit.normal) < 0.0 { (hit.normal, 1.0 / m.ior) } else { (-hit.normal, m.ior) };
             if let Some(t_dir) = refract(d, n_t, eta) {
                 let t_ray = spawn_ray(hit.point, hit.normal, t_dir);
-                out.transmission = Vec3A::from(transparent) * self.radiance(&t_ray, depth + 1, transmit_weight, rays);
+                let seen = self.radiance(&t_ray, depth + 1, transmit_weight, rays);
+                for ((term, seen), limit) in out.transmission.iter_mut().zip(seen).zip(limits) {
+                    if depth < limit {
+                        *term = Vec3A::from(transparent) * seen;
+                    }
+                }
             }
         }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn refraction_obeys_snell() {
-        let d = Vec3A::new(1.0, -1.0, 0.0).normalize();
-        let t = refract(d, Vec3A::Y, 1.0 / 1.5).unwrap();
-        let sin_i = d.x;
-        let sin_t = t.x;
-        assert!((sin_i / sin_t - 1.5).abs() < 1e-5);
-        assert!(t.y < 0.0);
-        assert!((t.length() - 1.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn ior_one_passes_straight_through() {
-        let d = Vec3A::new(0.3, -0.9, 0.1).normalize();
-        let t = refract(d, Vec3A::Y, 1.0).unwrap();
-        assert!((t - d).length() < 1e-6);
-    }
-
-    #[test]
-    fn total_internal_reflection_gives_no_ray() {
-        // From glass (1.5) to air at 60° from the normal: sin 60° · 1.5 > 1.
-        let d = Vec3A::new(libm::sinf(60f32.to_radians()), -libm::cosf(60f32.to_radians()), 0.0);
-        assert!(refract(d, Vec3A::Y, 1.5).is_none());
-        // Just under the critical angle (41.8°) it still refracts.
-        let d = Vec3A::new(libm::sinf(41f32.to_radians()), -libm::cosf(41f32.to_radians()), 0.0);
-        assert!(refract(d, Vec3A::Y, 1.5).is_some());
-    }
-
-    #[test]
-    fn extreme_ior_slab_does_not_reflect_totally_at_random() {
-        // Into a medium of IOR 1000 and out through a parallel face: the ray must leave
-        // along its original direction. With sin²θ = 1 − cos²θ the exit radicand lost
-        // its digits past ~70° and flipped to total internal reflection.
-        for degrees in [10.0f32, 45.0, 70.0, 80.0, 85.0, 89.0] {
-            let d = Vec3A::new(libm::sinf(degrees.to_radians()), -libm::cosf(degrees.to_radians()), 0.0);
-            let inside = refract(d, Vec3A::Y, 1e-3).unwrap();
-            let out = refract(inside, Vec3A::Y, 1e3).unwrap_or_else(|| panic!("{degrees}°: total internal reflection"));
-            assert!((out - d).length() < 2e-3, "{degrees}°: {out} vs {d}");
-        }
-    }
-
-    #[test]
-    fn the_highlight_is_the_same_bits_on_every_cpu() {
-        // An input where glibc's two powf versions disagree (found by trying every float
-        // in (0, 1] at the course's exponents): 0x0eda6d03 with FMA, 0x0eda6d02 without.
-        // The renderer's value is the latter on every CPU.
-        // black_box: a constant call would be folded by the compiler, not run.
-        let power = |bits: u32| highlight_power(std::hint::black_box(f32::from_bits(bits)), std::hint::black_box(32.0));
-        assert_eq!(power(0x3df9_465f).to_bits(), 0x0eda_6d02);
-        assert_eq!(power(0x3e79_465f).to_bits(), 0x1eda_6d02);
-        assert_eq!(highlight_power(1.0 + f32::EPSILON, 1e8), 1.0);
-    }
-
-    #[test]
-    fn reflection_mirrors_about_the_normal() {
-        let r = reflect(Vec3A::new(1.0, -1.0, 0.0), Vec3A::Y);
-        assert_eq!(r, Vec3A::new(1.0, 1.0, 0.0));
-        assert_eq!(reflect(Vec3A::new(1.0, -1.0, 0.0), -Vec3A::Y), r);
-    }
-}
+mod tests;
