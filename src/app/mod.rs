@@ -47,9 +47,12 @@ pub fn run(invocation: Invocation) -> ExitCode {
             Command::Check { jobs } => check::check(&jobs),
             Command::Bench(command) => crate::commands::bench::run(command),
             Command::Tradeoff(args) => crate::commands::tradeoff::run(args),
-            Command::Render { jobs, threads, fail_fast, selection, tile, skip_existing, log } => {
+            Command::Render { jobs, threads, fail_fast, selection, tile, skip_existing, trace_each, log } => {
                 let task = TaskOptions { tile, skip_existing };
-                return render_file(&jobs, Batch { threads, fail_fast, selection, task, log });
+                return render_file(
+                    &jobs,
+                    Batch { threads, fail_fast, share_traces: !trace_each, selection, task, log },
+                );
             }
             Command::Plan { jobs, selection, json } => farm::plan(&jobs, selection, json),
             Command::Merge { jobs, tiles, remove_tiles, log } => return farm::merge(&jobs, tiles, remove_tiles, log),
@@ -85,6 +88,7 @@ pub fn select_indexed(jobs: Vec<Job>, only: &[String], farm: SelectionArgs) -> R
 struct Batch {
     threads: Option<usize>,
     fail_fast: bool,
+    share_traces: bool,
     selection: SelectionArgs,
     task: TaskOptions,
     log: LogArgs,
@@ -118,7 +122,11 @@ fn render_file(args: &JobArgs, batch: Batch) -> ExitCode {
             return ExitCode::from(exit_code(&e));
         }
     };
-    let outcome = batch::run(&jobs, BatchOptions { task: batch.task, fail_fast: batch.fail_fast }, &reporter);
+    let outcome = batch::run(
+        &jobs,
+        BatchOptions { task: batch.task, fail_fast: batch.fail_fast, share_traces: batch.share_traces },
+        &reporter,
+    );
     if outcome.failed.is_empty() {
         reporter.note(&format!("{} jobs rendered", outcome.rendered));
         return ExitCode::SUCCESS;

@@ -13,7 +13,8 @@ use super::task::{self, Started, TaskOptions, TaskReport};
 use super::tile::Tile;
 use crate::error::Error;
 use crate::job::Job;
-use crate::job::run::JobReport;
+use crate::job::run::{JobReport, Trace};
+use crate::job::shared::{Held, shared_traces};
 use crate::output::cleanup;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,6 +26,9 @@ pub struct BatchOptions {
     pub task: TaskOptions,
     /// Stop at the first failed job instead of rendering the rest.
     pub fail_fast: bool,
+    /// Consecutive whole renders that differ only in bounces take one trace
+    /// ([`crate::job::shared`]); off, every job traces on its own (same files).
+    pub share_traces: bool,
 }
 
 /// A job of a batch that failed.
@@ -67,6 +71,14 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
     // before any later job's, so messages and summaries keep the job order. With
     // fail-fast none is kept, so that no job renders after one that failed.
     let mut pending: Option<Pending<'_>> = None;
+    // Bounce sweeps: not for tiles (a strip each) or `--skip-existing` (which may skip
+    // any job of a group).
+    let groups = if options.share_traces && options.task.tile.is_none() && !options.task.skip_existing {
+        shared_traces(&jobs.iter().map(|(_, job)| job).collect::<Vec<_>>())
+    } else {
+        vec![1; jobs.len()]
+    };
+    let mut held: Vec<Option<Held>> = jobs.iter().map(|_| None).collect();
     let settle = |done: Settled<'_>, outcome: &mut BatchOutcome| {
         let summary = summary_line(done.index, done.job, options.task.tile, done.start, done.end, &done.outcome);
         match done.outcome {
@@ -79,7 +91,7 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         reporter.summary(&summary);
         total.inc(1);
     };
-    for (index, job) in jobs {
+    for (position, (index, job)) in jobs.iter().enumerate() {
         let start = Instant::now();
         let (notes, ready) = prologue(job);
         // The notes are printed before this job's progress, but after the messages of
@@ -87,7 +99,12 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         if pending.is_none() {
             notes.iter().for_each(|n| reporter.note(n));
         }
-        let begun = guarded(|| ready.and_then(|()| begin(job, options.task, reporter)));
+        let group = groups.get(position).copied().unwrap_or(1);
+        let others: Vec<&Job> =
+            jobs.get(position + 1..position + group).unwrap_or_default().iter().map(|(_, j)| j).collect();
+        let film = held.get_mut(position).and_then(Option::take);
+        let later = held.get_mut(position + 1..).unwrap_or_default();
+        let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, film, &others, later, options.task, reporter)));
         let traced = Instant::now();
         if let Some(p) = pending.take() {
             settle(p.complete(reporter), &mut outcome);
@@ -226,6 +243,33 @@ fn begin(job: &Job, task: TaskOptions, reporter: &Reporter) -> Result<Started, E
     task::start(job, task, &progress)
 }
 
+/// Traces `job` with its progress, or starts its files on `film` when an earlier job's
+/// trace made it; with `others` (the jobs after it that share its trace,
+/// [`shared_traces`]) their films go into `later`, in order.
+fn begin_in_batch(
+    job: &Job,
+    film: Option<Held>,
+    others: &[&Job],
+    later: &mut [Option<Held>],
+    task: TaskOptions,
+    reporter: &Reporter,
+) -> Result<Started, Error> {
+    if let Some(film) = film {
+        let rows = u64::from(job.height);
+        reporter.job(&job.name, rows).inc(rows);
+        return job.start_held(film).map(|rendered| Started::Writing { rendered, record: None });
+    }
+    if others.is_empty() {
+        return begin(job, task, reporter);
+    }
+    let progress = reporter.job(&job.name, task::progress_rows(job, task));
+    let (rendered, films) = job.start_shared(others, &|rows| progress.inc(rows));
+    for (slot, film) in later.iter_mut().zip(films) {
+        *slot = Some(film);
+    }
+    rendered.map(|rendered| Started::Writing { rendered, record: None })
+}
+
 /// Waits for a job's files and prints its warnings and summary; the report and when
 /// the files were complete.
 fn complete(job: &Job, started: Started, reporter: &Reporter) -> Result<(TaskReport, Instant), Error> {
@@ -258,15 +302,19 @@ pub fn summary(report: &JobReport) -> String {
     let samples = report.stats.adaptive.map_or(String::new(), |a| {
         format!(", samples mean {:.2} max {} ({} rounds)", a.mean_samples, a.max_samples, a.rounds)
     });
-    format!(
-        "{}: {}x{} [{}] in {:.3} s (+{:.3} s load), {} rays, {:.2} Mrays/s{samples}",
-        report.name,
-        report.size.0,
-        report.size.1,
-        passes.join(","),
-        seconds,
-        report.load_time.as_secs_f64(),
-        report.stats.rays,
-        report.stats.rays as f64 / seconds.max(1e-9) / 1e6
-    )
+    let image = format!("{}: {}x{} [{}]", report.name, report.size.0, report.size.1, passes.join(","));
+    let (rays, load) = (report.stats.rays, report.load_time.as_secs_f64());
+    let per_second = |traced: u64| traced as f64 / seconds.max(1e-9) / 1e6;
+    match &report.trace {
+        Trace::Own => format!(
+            "{image} in {seconds:.3} s (+{load:.3} s load), {rays} rays, {:.2} Mrays/s{samples}",
+            per_second(rays)
+        ),
+        Trace::Shared { others, rays: traced, bounces: (low, high) } => format!(
+            "{image} in {seconds:.3} s (+{load:.3} s load), {rays} rays; one trace for it and the {others} jobs after it \
+             (bounces {low} to {high}): {traced} rays, {:.2} Mrays/s",
+            per_second(*traced)
+        ),
+        Trace::From(first) => format!("{image} from {first}'s trace, {rays} rays"),
+    }
 }

@@ -18,6 +18,12 @@ use crate::settings::{RenderSettings, SpecularModel};
 use crate::world::{SurfaceHit, World};
 use glam::{Vec3, Vec3A};
 
+mod hints;
+#[cfg(test)]
+mod tests;
+
+pub use hints::OccluderHints;
+
 /// The largest magnitude of a secondary ray's colour, per channel: brighter is
 /// saturated to it. A reflective or transparent colour above 1 multiplies the light at
 /// every bounce (10⁸ after five, 5⁶⁴ ≈ 10⁴⁵ after 64), and no limit on single values can
@@ -106,30 +112,25 @@ pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
     d - 2.0 * d.dot(n) * n
 }
 
-/// Per light and recursion depth, the triangle block that blocked the last shadow ray:
-/// neighbouring pixels' shadow rays usually meet the same occluder, so it is tried
-/// before the BVH. One per worker, reused across its pixels, and allocated once
-/// ([`Integrator::hints`]) so that no ray allocates.
-#[derive(Debug, Clone, Default)]
-pub struct OccluderHints {
-    blocks: Vec<u32>,
-    /// The slot of any light or depth beyond `blocks` (hints sized for another world).
-    spare: u32,
+/// A camera sample under several bounce limits ([`Integrator::sample_hit_shared`]): the
+/// passes no limit changes once, those it changes per limit.
+#[derive(Debug, Clone, Copy)]
+pub struct SharedSample<const N: usize> {
+    /// The first limit's sample.
+    sample: Sample,
+    beauty: [Vec3A; N],
+    reflection: [Vec3A; N],
+    transmission: [Vec3A; N],
+    rays: [u32; N],
 }
 
-/// Depths with hints of their own; deeper bounces share the last.
-const HINT_DEPTHS: usize = 4;
-
-impl OccluderHints {
-    /// Empty hints for `lights` lights.
-    pub fn new(lights: usize) -> Self {
-        OccluderHints { blocks: vec![u32::MAX; lights * HINT_DEPTHS], spare: u32::MAX }
-    }
-
+impl<const N: usize> SharedSample<N> {
+    /// The sample under the `i`-th limit (the first's for an index beyond them).
     #[inline]
-    fn slot(&mut self, light: usize, depth: u32) -> &mut u32 {
-        let i = light * HINT_DEPTHS + (depth as usize).min(HINT_DEPTHS - 1);
-        self.blocks.get_mut(i).unwrap_or(&mut self.spare)
+    pub fn limit(&self, i: usize) -> Sample {
+        let Some(&beauty) = self.beauty.get(i) else { return self.sample };
+        let (reflection, transmission, rays) = (self.reflection[i], self.transmission[i], self.rays[i]);
+        Sample { beauty, reflection, transmission, rays, ..self.sample }
     }
 }
 
@@ -201,27 +202,29 @@ impl<'a> Integrator<'a> {
     /// [`World::intersect`] finds it, is `hit` (traced by the caller, e.g. in a
     /// packet with its neighbours).
     pub fn sample_hit(&self, ray: &Ray, hit: Option<SurfaceHit>, hints: &mut OccluderHints) -> Sample {
-        let [sample] = self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]);
-        sample
+        self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]).limit(0)
     }
 
     /// [`Integrator::sample_hit`] once for each bounce limit of `limits` (any order,
     /// repeats allowed; the settings' `bounces` is not used), from one trace as deep as
-    /// the largest: sample `i` has the bits, ray count included, that a render with
-    /// `bounces = limits[i]` gives.
+    /// the largest: [`SharedSample::limit`]`(i)` has the bits, ray count included, that a
+    /// render with `bounces = limits[i]` gives.
     pub fn sample_hit_shared<const N: usize>(
         &self,
         ray: &Ray,
         hit: Option<SurfaceHit>,
         hints: &mut OccluderHints,
         limits: [u32; N],
-    ) -> [Sample; N] {
+    ) -> SharedSample<N> {
         let ray = *ray;
         let deepest = limits.iter().copied().max().unwrap_or(0);
         let mut rays = Tally { limits, deepest, rays: [1; N], hints };
         let Some(hit) = hit else {
             let background = self.world.background;
-            return [Sample { beauty: background, background, depth: DEPTH_BACKGROUND, rays: 1, ..Sample::default() }; N];
+            let sample =
+                Sample { beauty: background, background, depth: DEPTH_BACKGROUND, rays: 1, ..Sample::default() };
+            let (beauty, zero) = ([background; N], [Vec3A::ZERO; N]);
+            return SharedSample { sample, beauty, reflection: zero, transmission: zero, rays: [1; N] };
         };
         let shaded = self.shade(&ray, &hit, 0, 1.0, &mut rays);
         let material = &self.world.materials[hit.material as usize];
@@ -247,13 +250,13 @@ impl<'a> Integrator<'a> {
             material_id: id(&self.world.material_ids, hit.material),
             rays: rays.rays[0],
         };
-        std::array::from_fn(|i| Sample {
-            beauty: shaded.total(i),
-            reflection: shaded.reflection[i],
-            transmission: shaded.transmission[i],
-            rays: rays.rays[i],
-            ..sample
-        })
+        SharedSample {
+            sample,
+            beauty: std::array::from_fn(|i| shaded.total(i)),
+            reflection: shaded.reflection,
+            transmission: shaded.transmission,
+            rays: rays.rays,
+        }
     }
 
     /// The colour seen along a secondary ray, per bounce limit.
@@ -393,6 +396,3 @@ impl<'a> Integrator<'a> {
         }
     }
 }
-
-#[cfg(test)]
-mod tests;

@@ -17,6 +17,7 @@ pub mod quantities;
 pub mod raw;
 pub mod resolve;
 pub mod run;
+pub mod shared;
 pub mod sweep;
 pub mod tables;
 pub mod value;

@@ -6,7 +6,7 @@ use super::metadata::RENDER_TIME;
 use super::paths::Inputs;
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Origin, Result};
-use crate::film::Film;
+use crate::film::{Film, Strip};
 use crate::output::stream::{ExrTarget, LdrTarget, Outputs, Stopped, Writer};
 use crate::output::{ExrValue, PreviewMapping};
 use crate::render::{RenderStats, render_strips};
@@ -34,6 +34,29 @@ pub struct JobReport {
     pub outputs: Vec<PathBuf>,
     /// Scene warnings.
     pub warnings: Vec<String>,
+    /// Whether its trace was its own or shared with jobs of other bounce limits.
+    pub trace: Trace,
+}
+
+/// Where a job's film came from: its own trace, or one shared by consecutive jobs that
+/// differ only in their bounce limit ([`Job::start_shared`]).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Trace {
+    /// Its own render.
+    #[default]
+    Own,
+    /// Its trace also made the films of the `others` jobs after it; `rays` were traced
+    /// for all of them (those of the deepest limit), with bounce limits `bounces`.
+    Shared {
+        /// The jobs after it whose films the trace made.
+        others: usize,
+        /// Rays the trace took (the deepest limit's).
+        rays: u64,
+        /// The smallest and largest bounce limit served.
+        bounces: (u32, u32),
+    },
+    /// Its film came from this job's trace (its time is that job's).
+    From(String),
 }
 
 /// A job whose render is done and whose files may still be taking their last rows.
@@ -56,14 +79,26 @@ impl Rendered {
     }
 }
 
+/// A render's times and where its trace came from, for its report.
+pub(super) struct Done {
+    pub(super) load_time: Duration,
+    pub(super) render_time: Duration,
+    pub(super) trace: Trace,
+}
+
 impl Job {
     /// Parses the scene and builds the world (what `check` also does).
     pub fn load(&self) -> Result<(SceneDesc, World)> {
-        self.check_size().map_err(|p| Error::setting(Origin::Flag(format!("job '{}'", self.name)), p))?;
+        self.checked_size()?;
         let desc = scene::load(&self.scene)?;
         self.check_outputs_spare_meshes(&desc)?;
         let world = World::build(&desc, self.width, self.height)?;
         Ok((desc, world))
+    }
+
+    /// The size check as an error naming the job.
+    pub(super) fn checked_size(&self) -> Result<()> {
+        self.check_size().map_err(|p| Error::setting(Origin::Flag(format!("job '{}'", self.name)), p))
     }
 
     /// Refuses an output that would overwrite a mesh the scene loads (the job file
@@ -115,16 +150,34 @@ impl Job {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Rendered> {
         let spec = self.film_spec();
-        let passes = spec.passes;
-        let writer = Writer::spawn(self.open_outputs(passes, &desc, true)?);
+        let writer = Writer::spawn(self.open_outputs(spec.passes, &desc, true)?);
         let start = Instant::now();
         let size = (self.width, self.height);
         let rendered =
             render_strips(&world, &self.settings, size, 0..self.height, spec, progress, &mut |s| writer.send(s));
-        let render_time = start.elapsed();
+        let done = Done { load_time, render_time: start.elapsed(), trace: Trace::Own };
+        self.started(writer, rendered, done, desc.warnings)
+    }
+
+    /// The job's files taking the rows of `film`, the whole image (rendered by a trace
+    /// shared with other jobs).
+    pub(super) fn start_film(&self, film: Film, stats: RenderStats, done: Done, desc: &SceneDesc) -> Result<Rendered> {
+        let writer = Writer::spawn(self.open_outputs(self.film_spec().passes, desc, true)?);
+        let sent = writer.send(Strip { first_row: 0, film }).map(|()| stats);
+        self.started(writer, sent, done, desc.warnings.clone())
+    }
+
+    /// The render `rendered` into `writer` done: the render time recorded, the report.
+    fn started(
+        &self,
+        writer: Writer,
+        rendered: std::result::Result<RenderStats, Stopped>,
+        done: Done,
+        warnings: Vec<String>,
+    ) -> Result<Rendered> {
         if self.metadata.timestamp && self.exr.is_some() {
             // A writer that stopped says why in `wait`.
-            let _ = writer.set_exr_attribute(RENDER_TIME, ExrValue::Float(render_time.as_secs_f32()));
+            let _ = writer.set_exr_attribute(RENDER_TIME, ExrValue::Float(done.render_time.as_secs_f32()));
         }
         let stats = match rendered {
             Ok(stats) => stats,
@@ -132,13 +185,14 @@ impl Job {
         };
         let report = JobReport {
             name: self.name.clone(),
-            size,
-            passes,
-            load_time,
-            render_time,
+            size: (self.width, self.height),
+            passes: self.film_spec().passes,
+            load_time: done.load_time,
+            render_time: done.render_time,
             stats,
             outputs: self.outputs(),
-            warnings: desc.warnings,
+            warnings,
+            trace: done.trace,
         };
         Ok(Rendered { report, writer })
     }

@@ -8,9 +8,9 @@
 //! into whole films: the caller holds one per limit, which a job runner bounds.
 
 use super::direct::pixel_centre;
-use super::packet::{camera_packet, finite};
+use super::packet::camera_packet;
 use super::{BAND_ROWS, RenderStats, band_tiles, one_sample_per_pixel};
-use crate::film::sample::Sample;
+use crate::film::sample;
 use crate::film::{Band, Film, FilmSpec};
 use crate::integrator::{Integrator, SHARED_LIMITS};
 use crate::settings::RenderSettings;
@@ -88,10 +88,18 @@ fn fill(
     for pixels in band_tiles(width, rows) {
         let (rays, hits, n) = camera_packet(integrator, pixels.clone().map(pixel_centre((width, height), first_row)));
         for ((ray, hit), (x, r)) in rays.iter().zip(hits).zip(pixels).take(n) {
-            let samples: [Sample; SHARED_LIMITS] = integrator.sample_hit_shared(ray, hit, &mut hints, limits);
-            for (i, (band, raw)) in bands.iter_mut().zip(samples).enumerate() {
+            let shared = integrator.sample_hit_shared(ray, hit, &mut hints, limits);
+            for (i, band) in bands.iter_mut().enumerate() {
+                let raw = shared.limit(i);
                 tally.rays[i] += u64::from(raw.rays);
-                band.store((r * width + x) as usize, &finite(raw, &mut tally.non_finite[i]));
+                // Stored from here: a sample is a few hundred bytes, and copying it out
+                // through a sanitising function cost more than the store.
+                if sample::is_finite(&raw) {
+                    band.store((r * width + x) as usize, &raw);
+                } else {
+                    tally.non_finite[i] += 1;
+                    band.store((r * width + x) as usize, &sample::sanitised(&raw));
+                }
             }
         }
     }
