@@ -14,7 +14,7 @@ use super::tile::Tile;
 use crate::error::Error;
 use crate::job::Job;
 use crate::job::run::{JobReport, Trace};
-use crate::job::shared::{Held, shared_traces};
+use crate::job::shared::{Held, shared_group};
 use crate::output::cleanup;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -72,12 +72,11 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
     // fail-fast none is kept, so that no job renders after one that failed.
     let mut pending: Option<Pending<'_>> = None;
     // Bounce sweeps: not for tiles (a strip each) or `--skip-existing` (which may skip
-    // any job of a group).
-    let groups = if options.share_traces && options.task.tile.is_none() && !options.task.skip_existing {
-        shared_traces(&jobs.iter().map(|(_, job)| job).collect::<Vec<_>>())
-    } else {
-        vec![1; jobs.len()]
-    };
+    // any job of a group). A job whose film no earlier trace made starts a group of
+    // those after it, so a group whose first job fails before tracing is taken on by
+    // the next.
+    let sharing = options.share_traces && options.task.tile.is_none() && !options.task.skip_existing;
+    let all: Vec<&Job> = jobs.iter().map(|(_, job)| job).collect();
     let mut held: Vec<Option<Held>> = jobs.iter().map(|_| None).collect();
     let settle = |done: Settled<'_>, outcome: &mut BatchOutcome| {
         let summary = summary_line(done.index, done.job, options.task.tile, done.start, done.end, &done.outcome);
@@ -99,12 +98,12 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         if pending.is_none() {
             notes.iter().for_each(|n| reporter.note(n));
         }
-        let group = groups.get(position).copied().unwrap_or(1);
-        let others: Vec<&Job> =
-            jobs.get(position + 1..position + group).unwrap_or_default().iter().map(|(_, j)| j).collect();
         let film = held.get_mut(position).and_then(Option::take);
+        let rest = all.get(position..).unwrap_or_default();
+        let group = if sharing && film.is_none() { shared_group(rest) } else { 1 };
+        let others = rest.get(1..group).unwrap_or_default();
         let later = held.get_mut(position + 1..).unwrap_or_default();
-        let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, film, &others, later, options.task, reporter)));
+        let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, film, others, later, options.task, reporter)));
         let traced = Instant::now();
         if let Some(p) = pending.take() {
             settle(p.complete(reporter), &mut outcome);
@@ -245,7 +244,7 @@ fn begin(job: &Job, task: TaskOptions, reporter: &Reporter) -> Result<Started, E
 
 /// Traces `job` with its progress, or starts its files on `film` when an earlier job's
 /// trace made it; with `others` (the jobs after it that share its trace,
-/// [`shared_traces`]) their films go into `later`, in order.
+/// [`shared_group`]) their films go into `later`, in order.
 fn begin_in_batch(
     job: &Job,
     film: Option<Held>,

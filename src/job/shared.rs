@@ -26,26 +26,23 @@ pub struct Held {
     stats: RenderStats,
     desc: Arc<SceneDesc>,
     traced_by: String,
+    /// How long the trace that made it took.
+    render_time: Duration,
 }
 
-/// For each of `jobs`, in order, how many jobs from it on take its trace: 1 for a job
-/// traced alone, 0 for a job whose film an earlier job's trace makes. A group is a run
-/// of consecutive jobs that [share a trace](Job::shares_trace_with) with its first,
-/// at most [`SHARED_LIMITS`] jobs and [`SHARED_FILM_BYTES`] of films.
-pub fn shared_traces(jobs: &[&Job]) -> Vec<usize> {
-    let mut groups = vec![0; jobs.len()];
-    let mut first = 0;
-    while let Some(head) = jobs.get(first) {
-        let film_bytes = film::strip_bytes(head.width, head.height, &head.film_spec());
-        let fits = |n: usize| (n as u64).saturating_mul(film_bytes) <= SHARED_FILM_BYTES;
-        let mut n = 1;
-        while n < SHARED_LIMITS && fits(n + 1) && jobs.get(first + n).is_some_and(|next| head.shares_trace_with(next)) {
-            n += 1;
-        }
-        groups[first] = n;
-        first += n;
+/// How many of `jobs` from the first on take its trace: a run of consecutive jobs
+/// that [share a trace](Job::shares_trace_with) with the first, at most
+/// [`SHARED_LIMITS`] jobs and [`SHARED_FILM_BYTES`] of films (1: the first alone, 0:
+/// no jobs).
+pub fn shared_group(jobs: &[&Job]) -> usize {
+    let Some(first) = jobs.first() else { return 0 };
+    let film_bytes = film::strip_bytes(first.width, first.height, &first.film_spec());
+    let fits = |n: usize| (n as u64).saturating_mul(film_bytes) <= SHARED_FILM_BYTES;
+    let mut n = 1;
+    while n < SHARED_LIMITS && fits(n + 1) && jobs.get(n).is_some_and(|next| first.shares_trace_with(next)) {
+        n += 1;
     }
-    groups
+    n
 }
 
 impl Job {
@@ -91,7 +88,9 @@ impl Job {
         drop(world);
         let bounces = (limits.iter().min().copied().unwrap_or(0), limits.iter().max().copied().unwrap_or(0));
         let desc = Arc::new(desc);
-        let held = |(film, stats)| Held { film, stats, desc: Arc::clone(&desc), traced_by: self.name.clone() };
+        let traced_by = self.name.clone();
+        let held =
+            |(film, stats)| Held { film, stats, desc: Arc::clone(&desc), traced_by: traced_by.clone(), render_time };
         let others_films: Vec<Held> = films.map(held).collect();
         let trace = Trace::Shared { others: others_films.len(), rays, bounces };
         (self.start_film(film, stats, Done { load_time, render_time, trace }, &desc), others_films)
@@ -102,7 +101,9 @@ impl Job {
     pub fn start_held(&self, held: Held) -> Result<Rendered> {
         self.checked_size()?;
         self.check_outputs_spare_meshes(&held.desc)?;
-        let done = Done { load_time: Duration::ZERO, render_time: Duration::ZERO, trace: Trace::From(held.traced_by) };
+        // The trace's time: what its EXR records when asked for (the time to make it).
+        let done =
+            Done { load_time: Duration::ZERO, render_time: held.render_time, trace: Trace::From(held.traced_by) };
         self.start_film(held.film, held.stats, done, &held.desc)
     }
 }

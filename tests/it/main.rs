@@ -6,6 +6,7 @@ mod adaptive;
 mod antialias;
 mod atomic;
 mod bad_input;
+mod bounce_sweeps;
 mod bvh;
 mod compositing;
 mod confinement;

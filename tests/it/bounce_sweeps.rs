@@ -1,0 +1,131 @@
+//! Bounce sweeps in a batch take one trace (`raytracer::job::shared`): the files are the
+//! bytes of jobs traced one by one (`--trace-each`), ray counts included; only
+//! consecutive jobs that differ in nothing but bounces share, within the limits; and a
+//! job of a group that fails takes no other job with it.
+
+use crate::bad_input::listing;
+use crate::harness::*;
+use raytracer::job::load::{LoadOptions, load_str};
+use raytracer::job::shared::shared_group;
+use std::path::Path;
+
+fn json_lines(stdout: &[u8]) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(stdout).lines().map(|l| serde_json::from_str(l).expect("a JSON line")).collect()
+}
+
+/// A gem bounce sweep writing every pass to an EXR, the beauty to a TGA and the
+/// reflection pass to a PNG preview, into `folders[i]` for job `i` (`.` when none).
+fn sweep_file(dir: &Path, bounces: &[u32], folders: &[&str]) -> String {
+    let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
+    let mut text = format!(
+        "[defaults]\nscene = {:?}\nsize = [40, 30]\nshadows = true\nshade_back = true\nweight = 0.01\npasses = \"all\"\n",
+        scene.to_str().unwrap()
+    );
+    for (i, b) in bounces.iter().enumerate() {
+        let folder = folders.get(i).copied().unwrap_or(".");
+        text += &format!(
+            "[[job]]\nname = \"b{b}\"\nbounces = {b}\nexr = \"{folder}/{{name}}.exr\"\nldr = [\"{folder}/{{name}}.tga\"]\n\
+             passes_ldr = [{{ pass = \"reflection\", path = \"{folder}/{{name}}-reflection.png\" }}]\n"
+        );
+    }
+    std::fs::write(dir.join("sweep.toml"), text).unwrap();
+    "sweep.toml".into()
+}
+
+fn render(dir: &Path, jobs: &str, out: &str, extra: &[&str]) -> std::process::Output {
+    let out = dir.join(out);
+    raytracer(dir, &[&["render", jobs, "--json", "--out-dir", out.to_str().unwrap()], extra].concat())
+}
+
+#[test]
+fn a_bounce_sweep_takes_one_trace_and_writes_the_bytes_of_separate_traces() {
+    let dir = scratch();
+    let jobs = sweep_file(dir.path(), &[0, 1, 2, 3, 5], &[]);
+    let shared = render(dir.path(), &jobs, "shared", &[]);
+    let each = render(dir.path(), &jobs, "each", &["--trace-each"]);
+    for out in [&shared, &each] {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let (files, each_files) = (listing(&dir.path().join("shared")), listing(&dir.path().join("each")));
+    assert_eq!(files.len(), 15);
+    assert_eq!(files, each_files);
+    for name in &files {
+        let read = |run: &str| std::fs::read(dir.path().join(run).join(name)).unwrap();
+        assert!(read("shared") == read("each"), "{name} differs from the job traced on its own");
+    }
+    let rays = |out: &std::process::Output| -> Vec<u64> {
+        json_lines(&out.stdout).iter().map(|l| l["rays"].as_u64().unwrap()).collect()
+    };
+    assert_eq!(rays(&shared), rays(&each), "each job reports the rays of its own trace");
+    assert!(rays(&shared).windows(2).all(|w| w[0] < w[1]), "deeper bounces trace more rays: {:?}", rays(&shared));
+    let told = String::from_utf8_lossy(&shared.stderr);
+    assert!(told.contains("one trace for it and the 4 jobs after it (bounces 0 to 5)"), "{told}");
+    for later in ["b1", "b2", "b3", "b5"] {
+        assert!(told.contains(&format!("{later}: 40x30 [")) && told.contains("from b0's trace"), "{told}");
+    }
+    let alone = String::from_utf8_lossy(&each.stderr);
+    assert!(!alone.contains("trace"), "--trace-each: every job on its own\n{alone}");
+    println!("{} files identical; rays per job {:?}", files.len(), rays(&shared));
+}
+
+#[test]
+fn only_consecutive_jobs_that_differ_in_bounces_alone_share_within_the_limits() {
+    let scene = |name: &str| format!("{:?}", repo(&format!("scenes/course/{name}")).to_str().unwrap());
+    let (gem, sphere) = (scene("scene4_14_faceted_gem.txt"), scene("scene4_04_reflective_sphere.txt"));
+    let job = |name: &str, extra: &str| format!("[[job]]\nname = \"{name}\"\nldr = [\"{name}.tga\"]\n{extra}\n");
+    let mut text = format!("[defaults]\nscene = {gem}\nsize = [20, 20]\nshadows = true\n");
+    text += &job("a0", "bounces = 0");
+    text += &job("a1", "bounces = 3");
+    text += &job("other_scene", &format!("bounces = 1\nscene = {sphere}"));
+    text += &job("other_size", "bounces = 2\nsize = [20, 21]");
+    text += &job("other_weight", "bounces = 2\nweight = 0.5");
+    text += &job("aa1", "bounces = 1\nsamples = 4\nsampler = \"jittered\"");
+    text += &job("aa2", "bounces = 2\nsamples = 4\nsampler = \"jittered\"");
+    text += &job("passes", "bounces = 2\npasses = [\"N\"]\nexr = \"passes.exr\"");
+    text += "[[job]]\nname = \"s{bounces}\"\nldr = [\"{name}.tga\"]\nbounces = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n";
+    text += &job("big0", "bounces = 0\nsize = [4096, 4096]\npasses = \"all\"\nexr = \"big0.exr\"");
+    text += &job("big1", "bounces = 1\nsize = [4096, 4096]\npasses = \"all\"\nexr = \"big1.exr\"");
+    let dir = scratch();
+    let file = load_str(&dir.path().join("jobs.toml"), &text, &LoadOptions::default()).unwrap();
+    let jobs: Vec<_> = file.jobs.iter().collect();
+    let names: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
+    let mut groups = Vec::new();
+    while groups.iter().sum::<usize>() < jobs.len() {
+        groups.push(shared_group(&jobs[groups.iter().sum::<usize>()..]));
+    }
+    // a0 a1 | other_scene | other_size | other_weight | aa1 | aa2 | passes | s0…s7 | s8 s9 | big0 | big1
+    assert_eq!(groups, [2, 1, 1, 1, 1, 1, 1, 8, 2, 1, 1], "{names:?}");
+    assert_eq!(shared_group(&[]), 0);
+    // `passes` has the settings of `other_weight`'s neighbours but another film; the
+    // 4096² all-pass films (over 256 MiB for two) are each traced alone.
+}
+
+/// The sweep of `bounces` with outputs into `folders` (`missing` does not exist): each
+/// job's status, and its files against the same jobs traced on their own.
+fn failing_sweep(bounces: &[u32], folders: &[&str], expected: &[&str]) {
+    let dir = scratch();
+    let out = render(dir.path(), &sweep_file(dir.path(), bounces, folders), "run", &[]);
+    let (stderr, code) = stderr_and_code(&out);
+    assert_ne!(code, 0, "{stderr}");
+    let status: Vec<String> = json_lines(&out.stdout).iter().map(|l| l["status"].as_str().unwrap().into()).collect();
+    assert_eq!(status, expected, "{stderr}");
+    let done: Vec<u32> = bounces.iter().zip(expected).filter(|(_, s)| **s == "done").map(|(b, _)| *b).collect();
+    let each = render(dir.path(), &sweep_file(dir.path(), &done, &[]), "each", &["--trace-each"]);
+    assert!(each.status.success(), "{}", String::from_utf8_lossy(&each.stderr));
+    for b in done {
+        for name in [format!("b{b}.exr"), format!("b{b}.tga"), format!("b{b}-reflection.png")] {
+            let read = |run: &str| std::fs::read(dir.path().join(run).join(&name)).unwrap();
+            assert!(read("run") == read("each"), "{name} differs from the job traced on its own");
+        }
+    }
+    println!("{bounces:?} into {folders:?}: {status:?}\n{stderr}");
+}
+
+#[test]
+fn a_failing_job_of_a_sweep_takes_no_other_job_with_it() {
+    // Later jobs fail (their folders are missing): the first traced for all, and the
+    // rest still take their films from that trace.
+    failing_sweep(&[0, 1, 2, 3], &[".", "missing", ".", "missing"], &["done", "failed", "done", "failed"]);
+    // The first fails before tracing: the next traces for those after it.
+    failing_sweep(&[0, 1, 2, 3], &["missing", ".", ".", "."], &["failed", "done", "done", "done"]);
+}
