@@ -3,7 +3,7 @@
 /// Per light and recursion depth, the triangle block that blocked the last shadow ray:
 /// neighbouring pixels' shadow rays usually meet the same occluder, so it is tried
 /// before the BVH. One per worker, reused across its pixels, and allocated once
-/// ([`Integrator::hints`]) so that no ray allocates.
+/// ([`super::Integrator::hints`]) so that no ray allocates.
 #[derive(Debug, Clone, Default)]
 pub struct OccluderHints {
     blocks: Vec<u32>,
