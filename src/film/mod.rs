@@ -331,7 +331,9 @@ impl Film {
 
 impl Band<'_> {
     /// Writes the sample of pixel `index`, counted from the band's first pixel.
-    #[inline]
+    /// Inlined into both of its callers (the one-sample path and shared traces): left
+    /// to the compiler, it became a call per pixel once there were two.
+    #[inline(always)]
     pub fn store(&mut self, index: usize, sample: &Sample) {
         for (aov, n, data) in &mut self.slices {
             let n = *n;

@@ -202,13 +202,15 @@ impl<'a> Integrator<'a> {
     /// [`World::intersect`] finds it, is `hit` (traced by the caller, e.g. in a
     /// packet with its neighbours).
     pub fn sample_hit(&self, ray: &Ray, hit: Option<SurfaceHit>, hints: &mut OccluderHints) -> Sample {
-        self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]).limit(0)
+        // The first limit's sample as built, not copied field by field out of it.
+        self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]).sample
     }
 
     /// [`Integrator::sample_hit`] once for each bounce limit of `limits` (any order,
     /// repeats allowed; the settings' `bounces` is not used), from one trace as deep as
     /// the largest: [`SharedSample::limit`]`(i)` has the bits, ray count included, that a
     /// render with `bounces = limits[i]` gives.
+    #[inline(always)]
     pub fn sample_hit_shared<const N: usize>(
         &self,
         ray: &Ray,

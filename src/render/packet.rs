@@ -11,47 +11,53 @@ use glam::Vec3A;
 /// The camera samples at up to [`PACKET`] image points, into `out` (returns how
 /// many), with non-finite values set to 0 (`tally` gathers their rays and how many had
 /// to be sanitised): their camera rays go through the scene as a packet
-/// ([`camera_packet`]), then each is shaded in turn.
+/// ([`CameraPacket::trace`]), then each is shaded in turn.
 pub(super) fn traced_packet(
     integrator: &Integrator<'_>,
     points: impl Iterator<Item = (f32, f32)>,
     tally: &mut BandTally,
     out: &mut [Sample; PACKET],
 ) -> usize {
-    let (rays, hits, n) = camera_packet(integrator, points);
-    for ((ray, hit), sample) in rays.iter().zip(hits).zip(out.iter_mut()).take(n) {
-        let raw = integrator.sample_hit(ray, hit, &mut tally.hints);
-        tally.rays += raw.rays as u64;
-        *sample = finite(raw, &mut tally.non_finite);
+    let n = tally.packet.trace(integrator, points);
+    let CameraPacket { rays, hits } = &tally.packet;
+    for ((ray, &hit), sample) in rays.iter().zip(hits).zip(out.iter_mut()).take(n) {
+        // Shaded straight into its slot: a sample is a few hundred bytes, and going
+        // through a local cost a copy (a `memcpy` call) per sample.
+        *sample = integrator.sample_hit(ray, hit, &mut tally.hints);
+        tally.rays += sample.rays as u64;
+        if !sample::is_finite(sample) {
+            tally.non_finite += 1;
+            *sample = sample::sanitised(sample);
+        }
     }
     n
 }
 
-/// The camera rays through up to [`PACKET`] image points and their first hits, traced
-/// as a packet ([`World::intersect_packet`]: the hits of single rays), and how many.
-pub(super) fn camera_packet(
-    integrator: &Integrator<'_>,
-    points: impl Iterator<Item = (f32, f32)>,
-) -> ([Ray; PACKET], [Option<SurfaceHit>; PACKET], usize) {
-    let mut rays = [Ray::new(Vec3A::ZERO, Vec3A::Z); PACKET];
-    let (mut n, mut t_min) = (0, 0.0);
-    for (ray, (u, v)) in rays.iter_mut().zip(points) {
-        (*ray, t_min) = integrator.camera_ray(u, v);
-        n += 1;
-    }
-    let mut hits = [None; PACKET];
-    integrator.world().intersect_packet(&rays[..n], t_min, f32::INFINITY, &mut hits[..n]);
-    (rays, hits, n)
+/// A packet of camera rays and their first hits.
+pub(super) struct CameraPacket {
+    pub(super) rays: [Ray; PACKET],
+    pub(super) hits: [Option<SurfaceHit>; PACKET],
 }
 
-/// `raw` with NaN and ±∞ set to 0, counted in `non_finite`.
-#[inline]
-pub(super) fn finite(raw: Sample, non_finite: &mut u64) -> Sample {
-    if sample::is_finite(&raw) {
-        raw
-    } else {
-        *non_finite += 1;
-        sample::sanitised(&raw)
+impl CameraPacket {
+    pub(super) fn new() -> Self {
+        CameraPacket { rays: [Ray::new(Vec3A::ZERO, Vec3A::Z); PACKET], hits: [None; PACKET] }
+    }
+
+    /// Fills the packet with the camera rays through up to [`PACKET`] image points and
+    /// their first hits, traced as a packet ([`World::intersect_packet`]: the hits of
+    /// single rays), and returns how many. Filled in place: returned by value, the
+    /// two arrays (2 kB) were copied for every packet.
+    ///
+    /// [`World::intersect_packet`]: crate::world::World::intersect_packet
+    pub(super) fn trace(&mut self, integrator: &Integrator<'_>, points: impl Iterator<Item = (f32, f32)>) -> usize {
+        let (mut n, mut t_min) = (0, 0.0);
+        for (ray, (u, v)) in self.rays.iter_mut().zip(points) {
+            (*ray, t_min) = integrator.camera_ray(u, v);
+            n += 1;
+        }
+        integrator.world().intersect_packet(&self.rays[..n], t_min, f32::INFINITY, &mut self.hits[..n]);
+        n
     }
 }
 
@@ -61,10 +67,12 @@ pub(super) struct BandTally {
     pub(super) rays: u64,
     pub(super) non_finite: u64,
     pub(super) hints: OccluderHints,
+    /// The packet being traced, kept across the band's packets.
+    pub(super) packet: CameraPacket,
 }
 
 impl BandTally {
     pub(super) fn new(integrator: &Integrator<'_>) -> Self {
-        BandTally { rays: 0, non_finite: 0, hints: integrator.hints() }
+        BandTally { rays: 0, non_finite: 0, hints: integrator.hints(), packet: CameraPacket::new() }
     }
 }

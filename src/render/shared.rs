@@ -8,7 +8,7 @@
 //! into whole films: the caller holds one per limit, which a job runner bounds.
 
 use super::direct::pixel_centre;
-use super::packet::camera_packet;
+use super::packet::CameraPacket;
 use super::{BAND_ROWS, RenderStats, band_tiles, one_sample_per_pixel};
 use crate::film::sample;
 use crate::film::{Band, Film, FilmSpec};
@@ -84,10 +84,10 @@ fn fill(
 ) -> Tally {
     let mut tally = Tally { rays: [0; SHARED_LIMITS], non_finite: [0; SHARED_LIMITS] };
     let Some((first_row, rows)) = bands.first().map(|b| (b.first_row, b.rows)) else { return tally };
-    let mut hints = integrator.hints();
+    let (mut hints, mut packet) = (integrator.hints(), CameraPacket::new());
     for pixels in band_tiles(width, rows) {
-        let (rays, hits, n) = camera_packet(integrator, pixels.clone().map(pixel_centre((width, height), first_row)));
-        for ((ray, hit), (x, r)) in rays.iter().zip(hits).zip(pixels).take(n) {
+        let n = packet.trace(integrator, pixels.clone().map(pixel_centre((width, height), first_row)));
+        for ((ray, &hit), (x, r)) in packet.rays.iter().zip(&packet.hits).zip(pixels).take(n) {
             let shared = integrator.sample_hit_shared(ray, hit, &mut hints, limits);
             for (i, band) in bands.iter_mut().enumerate() {
                 let raw = shared.limit(i);

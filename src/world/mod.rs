@@ -275,8 +275,9 @@ impl World {
 
     /// [`World::occluded`] with a per-light hint of the triangle block that blocked the
     /// previous shadow ray (see [`Triangles::occluded_hinted`]); same answer, fewer tests
-    /// for coherent rays.
-    #[inline]
+    /// for coherent rays. Inlined into the shading of every bounce-limit count: left to
+    /// the compiler, it stayed a call once there were two.
+    #[inline(always)]
     pub fn occluded_hinted(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32) -> bool {
         (!self.triangles.is_empty() && self.triangles.occluded_hinted(ray, t_min, t_max, hint))
             || self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
