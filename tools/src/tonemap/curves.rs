@@ -3,6 +3,7 @@
 //! (mostly in [0, 1]); transfers encode one display-linear value.
 
 /// Clamp to [0, 1]; NaN stays NaN so the quantiser can turn it into 0.
+#[inline]
 pub fn clamp01(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
@@ -106,11 +107,13 @@ pub fn gamma_encode(x: f32, gamma: f32) -> f32 {
 
 /// The course's quantiser: `(x * 255) as u8`, truncating toward zero,
 /// saturating at 0 and 255, NaN to 0.
+#[inline]
 pub fn quantise_truncate(x: f32) -> u8 {
     (x * 255.0) as u8
 }
 
 /// Round to the nearest byte (half away from zero), saturating, NaN to 0.
+#[inline]
 pub fn quantise_round(x: f32) -> u8 {
     (x * 255.0).round() as u8
 }

@@ -115,8 +115,24 @@ impl Tonemap {
     /// taken and the quantiser chosen once, not per pixel: chosen per pixel, the
     /// compiler computes both quantisers and picks one, and rounding is a library call
     /// without SSE4.1 (a tenth of writing a small TGA).
+    ///
+    /// The course's curve (clamp, no transfer: every course TGA and the default) has a
+    /// loop of its own, the same operations per channel with nothing chosen per pixel:
+    /// through the general stages it was a call per pixel that matched the operator and
+    /// the transfer of each channel (3 % of the seed batch's instructions).
     pub fn map_pixels(&self, pixels: impl Iterator<Item = [f32; 3]>, out: &mut Vec<u8>) {
         let scale = self.exposure_scale();
+        out.reserve(pixels.size_hint().0.saturating_mul(3));
+        if self.operator == Operator::Clamp && self.transfer == Transfer::None {
+            // `encode_scaled` with these stages: clamp01 as the operator, then as the
+            // transfer's input.
+            let clamped = |c: f32| curves::clamp01(curves::clamp01(c * scale));
+            match self.quantise {
+                Quantise::Truncate => pixels.for_each(|p| out.extend(p.map(|c| curves::quantise_truncate(clamped(c))))),
+                Quantise::Round => pixels.for_each(|p| out.extend(p.map(|c| curves::quantise_round(clamped(c))))),
+            }
+            return;
+        }
         match self.quantise {
             Quantise::Truncate => {
                 pixels.for_each(|p| out.extend(self.encode_scaled(p, scale).map(curves::quantise_truncate)))
