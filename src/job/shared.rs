@@ -3,20 +3,22 @@
 //! traces as deep as the deepest, and each job's film is summed from that trace
 //! ([`render_shared_bounces`]) with the bits of its own render. The later jobs' films
 //! wait for their turn in memory, so a group holds at most [`SHARED_FILM_BYTES`] of
-//! films; a render that would need more traces on its own and streams its rows.
+//! films (and antialiased, sums); a render that would need more traces on its own and
+//! streams its rows.
 
 use super::Job;
 use super::run::{Done, Rendered, Trace};
 use crate::error::Result;
-use crate::film::{self, Film};
+use crate::film::Film;
 use crate::integrator::SHARED_LIMITS;
-use crate::render::{RenderStats, can_share_bounces, render_shared_bounces};
+use crate::render::{RenderStats, can_share_bounces, render_shared_bounces, shared_trace_bytes};
 use crate::scene::SceneDesc;
 use crate::settings::RenderSettings;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Most bytes of films one shared trace makes (every job's of its group).
+/// Most bytes of pixel buffers one shared trace holds (every job's film of its group,
+/// and antialiased renders' sums: [`shared_trace_bytes`]).
 pub const SHARED_FILM_BYTES: u64 = 256 << 20;
 
 /// A job's film made by an earlier job's trace, waiting for the job's turn
@@ -36,7 +38,7 @@ pub struct Held {
 /// no jobs).
 pub fn shared_group(jobs: &[&Job]) -> usize {
     let Some(first) = jobs.first() else { return 0 };
-    let film_bytes = film::strip_bytes(first.width, first.height, &first.film_spec());
+    let film_bytes = shared_trace_bytes(&first.settings, first.width, first.height, first.film_spec());
     let fits = |n: usize| (n as u64).saturating_mul(film_bytes) <= SHARED_FILM_BYTES;
     let mut n = 1;
     while n < SHARED_LIMITS && fits(n + 1) && jobs.get(n).is_some_and(|next| first.shares_trace_with(next)) {
@@ -47,7 +49,7 @@ pub fn shared_group(jobs: &[&Job]) -> usize {
 
 impl Job {
     /// True when `other` renders what `self` renders but for the bounce limit: the same
-    /// scene, size, film and settings, one centre sample per pixel.
+    /// scene, size, film and settings, a fixed number of samples per pixel.
     pub fn shares_trace_with(&self, other: &Job) -> bool {
         let unbounded = |s: &RenderSettings| RenderSettings { bounces: 0, ..*s };
         self.scene == other.scene

@@ -20,7 +20,7 @@ mod shared;
 mod splat;
 
 pub use direct::{CAMERA_TILE, band_tiles};
-pub use shared::{can_share_bounces, render_shared_bounces};
+pub use shared::{can_share_bounces, render_shared_bounces, shared_trace_bytes};
 
 use crate::adaptive::{self, AdaptiveStats};
 use crate::aov::Aov;

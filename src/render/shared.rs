@@ -4,23 +4,43 @@
 //! it ([`Integrator::sample_hit_shared`]), so the sweep costs about what its deepest
 //! render costs, and each film has the bits of a render of its own.
 //!
-//! The one-sample path only (every pixel its centre sample: the course's renders),
-//! into whole films: the caller holds one per limit, which a job runner bounds.
+//! Both fixed-count paths: one centre sample per pixel (the course's renders) straight
+//! into the films, and antialiased ones splatted through the filter, each limit's
+//! samples into its own sums in the order a render of its own adds them. Whole films:
+//! the caller holds one per limit, which a job runner bounds ([`shared_trace_bytes`]).
+//! Adaptive sampling decides its samples from the image, which differs per limit.
 
 use super::direct::pixel_centre;
 use super::packet::CameraPacket;
-use super::{BAND_ROWS, RenderStats, band_tiles, one_sample_per_pixel};
-use crate::film::sample;
-use crate::film::{Band, Film, FilmSpec};
-use crate::integrator::{Integrator, SHARED_LIMITS};
+use super::splat::{PixelSums, Queued, RowSums, splat_sample};
+use super::{BAND_ROWS, Frame, RenderStats, band_layout, band_tiles, one_sample_per_pixel};
+use crate::film::sample::{self, Sample};
+use crate::film::window::SplatWindow;
+use crate::film::{self, Band, Film, FilmSpec, Splats};
+use crate::integrator::{Integrator, OccluderHints, SHARED_LIMITS};
 use crate::settings::RenderSettings;
 use crate::world::World;
 use rayon::prelude::*;
 
 /// True when renders with these settings can share one trace across bounce limits
-/// ([`render_shared_bounces`]): one centre sample per pixel, no adaptive sampling.
+/// ([`render_shared_bounces`]): a fixed number of samples per pixel (not adaptive).
 pub fn can_share_bounces(settings: &RenderSettings) -> bool {
-    one_sample_per_pixel(settings)
+    settings.adaptive.is_none()
+}
+
+/// The most bytes of pixel buffers [`render_shared_bounces`] holds per limit: its film,
+/// and on the splatting path every band's sums (each its rows and two halos) with the
+/// window they are added up in.
+pub fn shared_trace_bytes(settings: &RenderSettings, width: u32, height: u32, spec: impl Into<FilmSpec>) -> u64 {
+    let spec = spec.into();
+    let film = film::strip_bytes(width, height, &spec);
+    if one_sample_per_pixel(settings) {
+        return film;
+    }
+    let (halo, band_rows) = band_layout(settings);
+    let bands = u64::from(height.div_ceil(band_rows.max(1)));
+    let band = Splats::bytes(width, &spec, band_rows + 2 * halo, band_rows);
+    film.saturating_add(band.saturating_mul(bands)).saturating_add(Splats::bytes(width, &spec, height, height))
 }
 
 /// Renders `world` once for each bounce limit of `limits` (1 to [`SHARED_LIMITS`] of
@@ -42,6 +62,9 @@ pub fn render_shared_bounces(
     }
     // Unused slots repeat the last limit: the same work as it, results dropped.
     let all: [u32; SHARED_LIMITS] = std::array::from_fn(|i| limits.get(i).copied().unwrap_or(last));
+    if !one_sample_per_pixel(settings) {
+        return Some(splatted(world, settings, (width, height), spec, limits.len(), all, progress));
+    }
     let integrator = Integrator::new(world, *settings, spec.passes);
     let mut films: Vec<Film> = limits.iter().map(|_| Film::with_spec(width, height, spec)).collect();
     let mut per_film: Vec<std::vec::IntoIter<Band<'_>>> =
@@ -104,4 +127,84 @@ fn fill(
         }
     }
     tally
+}
+
+/// The splatting path of [`render_shared_bounces`] for the first `n` of `limits`: every
+/// band traced once into `n` sums, and each limit's sums added up in band order, as a
+/// render of its own adds its bands.
+fn splatted(
+    world: &World,
+    settings: &RenderSettings,
+    (width, height): (u32, u32),
+    spec: FilmSpec,
+    n: usize,
+    limits: [u32; SHARED_LIMITS],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<(Film, RenderStats)> {
+    let frame = Frame::new(world, settings, (width, height), spec, progress);
+    let (halo, band_rows) = band_layout(settings);
+    let bands = frame.bands(&(0..height), halo, band_rows);
+    let done: Vec<SharedSums> = bands
+        .par_iter()
+        .map(|band| {
+            let splats = (0..n).map(|_| Splats::new(width, height, &spec, band.first, band.rows, halo)).collect();
+            let mut sums = SharedSums {
+                splats,
+                pixels: (0..n).map(|_| PixelSums::default()).collect(),
+                limits,
+                tally: Tally { rays: [0; SHARED_LIMITS], non_finite: [0; SHARED_LIMITS] },
+                hints: frame.integrator.hints(),
+                packet: CameraPacket::new(),
+            };
+            frame.sample_band(band, &mut sums);
+            progress(band.traced.len() as u64);
+            sums
+        })
+        .collect();
+    (0..n)
+        .map(|i| {
+            let mut window = SplatWindow::new(width, 0..height, &spec);
+            done.iter().filter_map(|sums| sums.splats.get(i)).for_each(|band| window.add(band));
+            let film = window.take(height).map_or_else(|| Film::with_spec(width, 0, spec), |strip| strip.film);
+            let stats = RenderStats {
+                rays: done.iter().map(|sums| sums.tally.rays[i]).sum(),
+                non_finite: done.iter().map(|sums| sums.tally.non_finite[i]).sum(),
+                adaptive: None,
+            };
+            (film, stats)
+        })
+        .collect()
+}
+
+/// One band's sums for each limit of a shared trace, and what it traces with.
+struct SharedSums {
+    splats: Vec<Splats>,
+    pixels: Vec<PixelSums>,
+    limits: [u32; SHARED_LIMITS],
+    tally: Tally,
+    hints: OccluderHints,
+    packet: CameraPacket,
+}
+
+impl RowSums for SharedSums {
+    fn splat(&mut self, frame: &Frame<'_>, points: impl Iterator<Item = (f32, f32)>, queued: &[Queued], row: u32) {
+        let n = self.packet.trace(&frame.integrator, points);
+        let CameraPacket { rays, hits } = &self.packet;
+        for ((ray, &hit), &queued) in rays.iter().zip(hits).zip(queued).take(n) {
+            let shared = frame.integrator.sample_hit_shared(ray, hit, &mut self.hints, self.limits);
+            for (i, (splats, pixel)) in self.splats.iter_mut().zip(&mut self.pixels).enumerate() {
+                let mut raw = shared.limit(i);
+                self.tally.rays[i] += u64::from(raw.rays);
+                if !sample::is_finite(&raw) {
+                    self.tally.non_finite[i] += 1;
+                    raw = sample::sanitised(&raw);
+                }
+                splat_sample(splats, pixel, frame, queued, row, &raw);
+            }
+        }
+    }
+
+    fn finish_empty(&mut self, x: u32, row: u32) {
+        self.splats.iter_mut().for_each(|splats| splats.finish_pixel(x, row, &Sample::default(), 0.0));
+    }
 }

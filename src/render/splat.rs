@@ -62,7 +62,7 @@ impl Frame<'_> {
     }
 
     /// The bands, laid out as in a whole render, whose samples reach `rows`.
-    fn bands(&self, rows: &Range<u32>, halo: u32, band_rows: u32) -> Vec<BandRows> {
+    pub(super) fn bands(&self, rows: &Range<u32>, halo: u32, band_rows: u32) -> Vec<BandRows> {
         // The rows whose samples can reach `rows`; only those are traced.
         let traced = rows.start.saturating_sub(halo)..(rows.end + halo).min(self.height);
         (0..self.height)
@@ -81,47 +81,45 @@ impl Frame<'_> {
         chunk
             .par_iter()
             .map(|band| {
-                let mut splats = Splats::new(self.width, self.height, &self.spec, band.first, band.rows, halo);
-                let mut tally = BandTally::new(&self.integrator);
-                self.sample_band(band, &mut splats, &mut tally);
-                self.tally(tally, band.traced.len());
-                splats
+                let splats = Splats::new(self.width, self.height, &self.spec, band.first, band.rows, halo);
+                let tally = BandTally::new(&self.integrator);
+                let mut sums =
+                    OwnSums { splats, tally, pixel: PixelSums::default(), samples: [Sample::default(); PACKET] };
+                self.sample_band(band, &mut sums);
+                self.tally(sums.tally, band.traced.len());
+                sums.splats
             })
             .collect()
     }
 
     /// The per-band sample driver: traces and splats every sample of the band's
-    /// traced rows into `splats`, pixel by pixel in row order.
-    fn sample_band(&self, band: &BandRows, splats: &mut Splats, tally: &mut BandTally) {
+    /// traced rows into `sums`, pixel by pixel in row order.
+    pub(super) fn sample_band(&self, band: &BandRows, sums: &mut impl RowSums) {
         for row in band.traced.clone() {
-            self.sample_row(row, splats, tally);
+            self.sample_row(row, sums);
         }
     }
 
-    /// Traces and splats every sample of row `row` (0 at the top); `tally` gathers rays
-    /// and non-finite samples. The row's camera rays go through the scene [`PACKET`] at
+    /// Traces and splats every sample of row `row` (0 at the top) into `sums`. The
+    /// row's camera rays go through the scene [`PACKET`] at
     /// a time (the samples of a few neighbouring pixels, or a part of one pixel's), and
     /// the samples are then splatted one by one in the order one ray at a time would
     /// take them: pixel after pixel, each pixel's samples in sampler order, so the
     /// sums are the same bits.
-    fn sample_row(&self, row: u32, splats: &mut Splats, tally: &mut BandTally) {
+    fn sample_row(&self, row: u32, sums: &mut impl RowSums) {
         let (settings, (width, height)) = (self.settings, (self.width, self.height));
         // The camera's y runs bottom to top.
         let y = height - 1 - row;
         if settings.samples == 0 {
             // Not a setting a job can have (`sampler::check`); a library caller's film
             // still gets every pixel finished, empty.
-            (0..width).for_each(|x| splats.finish_pixel(x, row, &Sample::default(), 0.0));
+            (0..width).for_each(|x| sums.finish_empty(x, row));
             return;
         }
         let mut pixels =
             (0..width).map(|x| (x, PixelSamples::new(settings.sampler, settings.samples, x, y).peekable()));
         let mut current = pixels.next();
-        let mut pixel = PixelSums::default();
-        // Each queued sample: its pixel's column, its offset in the pixel, and whether
-        // it is that pixel's last.
-        let mut queued = [(0u32, 0.0f32, 0.0f32, false); PACKET];
-        let mut samples = [Sample::default(); PACKET];
+        let mut queued: [Queued; PACKET] = [(0, 0.0, 0.0, false); PACKET];
         loop {
             let mut n = 0;
             while n < PACKET {
@@ -140,27 +138,74 @@ impl Frame<'_> {
             let points = queued[..n]
                 .iter()
                 .map(|&(x, sx, sy, _)| ((x as f32 + sx) / width as f32, (y as f32 + sy) / height as f32));
-            traced_packet(&self.integrator, points, tally, &mut samples);
-            for (&(x, sx, sy, last), sample) in queued[..n].iter().zip(&samples) {
-                // Film coordinates: x to the right, y down from the top of the image.
-                let (fx, fy) = (x as f32 + sx, row as f32 + (1.0 - sy));
-                pixel.own_weight += splats.add(&settings.filter, fx, fy, sample, (x, row));
-                let d2 = (sx - 0.5).powi(2) + (sy - 0.5).powi(2);
-                if d2 < pixel.nearest_d2 {
-                    (pixel.nearest, pixel.nearest_d2) = (*sample, d2);
-                }
-                if last {
-                    splats.finish_pixel(x, row, &pixel.nearest, pixel.own_weight);
-                    pixel = PixelSums::default();
-                }
-            }
+            sums.splat(self, points, &queued[..n], row);
         }
+    }
+}
+
+/// A queued sample: its pixel's column, its offset in the pixel, and whether it is
+/// that pixel's last.
+pub(super) type Queued = (u32, f32, f32, bool);
+
+/// Where a row's samples go: one band's sums (a render of its own, [`OwnSums`]), or
+/// one per bounce limit of a shared trace ([`super::shared`]).
+pub(super) trait RowSums {
+    /// Traces the camera rays through `points` (those of `queued`, at most [`PACKET`])
+    /// and splats their samples into row `row` ([`splat_sample`]), in order.
+    fn splat(&mut self, frame: &Frame<'_>, points: impl Iterator<Item = (f32, f32)>, queued: &[Queued], row: u32);
+
+    /// Finishes pixel `x` of row `row` without a sample.
+    fn finish_empty(&mut self, x: u32, row: u32);
+}
+
+/// One band's sums, the sample counts, the pixel being gathered, and the packet's
+/// samples (kept, not made again for every packet).
+struct OwnSums {
+    splats: Splats,
+    tally: BandTally,
+    pixel: PixelSums,
+    samples: [Sample; PACKET],
+}
+
+impl RowSums for OwnSums {
+    fn splat(&mut self, frame: &Frame<'_>, points: impl Iterator<Item = (f32, f32)>, queued: &[Queued], row: u32) {
+        traced_packet(&frame.integrator, points, &mut self.tally, &mut self.samples);
+        for (&queued, sample) in queued.iter().zip(&self.samples) {
+            splat_sample(&mut self.splats, &mut self.pixel, frame, queued, row, sample);
+        }
+    }
+
+    fn finish_empty(&mut self, x: u32, row: u32) {
+        self.splats.finish_pixel(x, row, &Sample::default(), 0.0);
+    }
+}
+
+/// Splats `sample`, taken at `queued` in row `row`, into `splats`, and finishes its
+/// pixel (from what `pixel` gathered) when it is the pixel's last.
+pub(super) fn splat_sample(
+    splats: &mut Splats,
+    pixel: &mut PixelSums,
+    frame: &Frame<'_>,
+    (x, sx, sy, last): Queued,
+    row: u32,
+    sample: &Sample,
+) {
+    // Film coordinates: x to the right, y down from the top of the image.
+    let (fx, fy) = (x as f32 + sx, row as f32 + (1.0 - sy));
+    pixel.own_weight += splats.add(&frame.settings.filter, fx, fy, sample, (x, row));
+    let d2 = (sx - 0.5).powi(2) + (sy - 0.5).powi(2);
+    if d2 < pixel.nearest_d2 {
+        (pixel.nearest, pixel.nearest_d2) = (*sample, d2);
+    }
+    if last {
+        splats.finish_pixel(x, row, &pixel.nearest, pixel.own_weight);
+        *pixel = PixelSums::default();
     }
 }
 
 /// What a pixel gathers from its samples: the sample nearest its centre (for the
 /// passes that are not filtered) and the weight its own samples put on it.
-struct PixelSums {
+pub(super) struct PixelSums {
     nearest: Sample,
     nearest_d2: f32,
     own_weight: f32,

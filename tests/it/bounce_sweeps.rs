@@ -16,9 +16,14 @@ fn json_lines(stdout: &[u8]) -> Vec<serde_json::Value> {
 /// A gem bounce sweep writing every pass to an EXR, the beauty to a TGA and the
 /// reflection pass to a PNG preview, into `folders[i]` for job `i` (`.` when none).
 fn sweep_file(dir: &Path, bounces: &[u32], folders: &[&str]) -> String {
+    sweep_file_with(dir, bounces, folders, "")
+}
+
+/// [`sweep_file`] with `extra` lines in its defaults.
+fn sweep_file_with(dir: &Path, bounces: &[u32], folders: &[&str], extra: &str) -> String {
     let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
     let mut text = format!(
-        "[defaults]\nscene = {:?}\nsize = [40, 30]\nshadows = true\nshade_back = true\nweight = 0.01\npasses = \"all\"\n",
+        "[defaults]\nscene = {:?}\nsize = [40, 30]\nshadows = true\nshade_back = true\nweight = 0.01\npasses = \"all\"\n{extra}\n",
         scene.to_str().unwrap()
     );
     for (i, b) in bounces.iter().enumerate() {
@@ -39,8 +44,19 @@ fn render(dir: &Path, jobs: &str, out: &str, extra: &[&str]) -> std::process::Ou
 
 #[test]
 fn a_bounce_sweep_takes_one_trace_and_writes_the_bytes_of_separate_traces() {
+    sweep_against_trace_each("");
+}
+
+#[test]
+fn an_antialiased_bounce_sweep_takes_one_trace_and_writes_the_bytes_of_separate_traces() {
+    sweep_against_trace_each("sampler = \"jittered\"\nsamples = 4\nfilter = { kind = \"tent\", radius = 1.5 }");
+}
+
+/// The sweep of 0, 1, 2, 3 and 5 bounces with `extra` defaults, rendered sharing a
+/// trace and with `--trace-each`: the same files and ray counts.
+fn sweep_against_trace_each(extra: &str) {
     let dir = scratch();
-    let jobs = sweep_file(dir.path(), &[0, 1, 2, 3, 5], &[]);
+    let jobs = sweep_file_with(dir.path(), &[0, 1, 2, 3, 5], &[], extra);
     let shared = render(dir.path(), &jobs, "shared", &[]);
     let each = render(dir.path(), &jobs, "each", &["--trace-each"]);
     for out in [&shared, &each] {
@@ -65,7 +81,7 @@ fn a_bounce_sweep_takes_one_trace_and_writes_the_bytes_of_separate_traces() {
     }
     let alone = String::from_utf8_lossy(&each.stderr);
     assert!(!alone.contains("trace"), "--trace-each: every job on its own\n{alone}");
-    println!("{} files identical; rays per job {:?}", files.len(), rays(&shared));
+    println!("{extra:?}: {} files identical; rays per job {:?}", files.len(), rays(&shared));
 }
 
 #[test]
@@ -81,6 +97,8 @@ fn only_consecutive_jobs_that_differ_in_bounces_alone_share_within_the_limits() 
     text += &job("other_weight", "bounces = 2\nweight = 0.5");
     text += &job("aa1", "bounces = 1\nsamples = 4\nsampler = \"jittered\"");
     text += &job("aa2", "bounces = 2\nsamples = 4\nsampler = \"jittered\"");
+    text += &job("adaptive1", "bounces = 1\nadaptive = { min = 4, max = 16, threshold = 0.01 }");
+    text += &job("adaptive2", "bounces = 2\nadaptive = { min = 4, max = 16, threshold = 0.01 }");
     text += &job("passes", "bounces = 2\npasses = [\"N\"]\nexr = \"passes.exr\"");
     text += "[[job]]\nname = \"s{bounces}\"\nldr = [\"{name}.tga\"]\nbounces = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n";
     text += &job("big0", "bounces = 0\nsize = [4096, 4096]\npasses = \"all\"\nexr = \"big0.exr\"");
@@ -93,8 +111,9 @@ fn only_consecutive_jobs_that_differ_in_bounces_alone_share_within_the_limits() 
     while groups.iter().sum::<usize>() < jobs.len() {
         groups.push(shared_group(&jobs[groups.iter().sum::<usize>()..]));
     }
-    // a0 a1 | other_scene | other_size | other_weight | aa1 | aa2 | passes | s0…s7 | s8 s9 | big0 | big1
-    assert_eq!(groups, [2, 1, 1, 1, 1, 1, 1, 8, 2, 1, 1], "{names:?}");
+    // a0 a1 | other_scene | other_size | other_weight | aa1 aa2 | adaptive1 | adaptive2 | passes
+    // | s0…s7 | s8 s9 | big0 | big1
+    assert_eq!(groups, [2, 1, 1, 1, 2, 1, 1, 1, 8, 2, 1, 1], "{names:?}");
     assert_eq!(shared_group(&[]), 0);
     // `passes` has the settings of `other_weight`'s neighbours but another film; the
     // 4096² all-pass films (over 256 MiB for two) are each traced alone.
