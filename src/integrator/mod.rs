@@ -19,10 +19,12 @@ use crate::world::{SurfaceHit, World};
 use glam::{Vec3, Vec3A};
 
 mod hints;
+mod shared;
 #[cfg(test)]
 mod tests;
 
 pub use hints::OccluderHints;
+pub use shared::{SHARED_LIMITS, SharedSample};
 
 /// The largest magnitude of a secondary ray's colour, per channel: brighter is
 /// saturated to it. A reflective or transparent colour above 1 multiplies the light at
@@ -42,9 +44,6 @@ pub const RADIANCE_CEILING: f32 = 1e20;
 fn saturate(c: Vec3A) -> Vec3A {
     c.clamp(Vec3A::splat(-RADIANCE_CEILING), Vec3A::splat(RADIANCE_CEILING))
 }
-
-/// Most bounce limits one trace serves ([`Integrator::sample_hit_shared`]).
-pub const SHARED_LIMITS: usize = 8;
 
 /// The light a hit sends back, split into the terms the passes need; the indirect
 /// terms once per bounce limit the trace serves (zero for a limit the hit's depth
@@ -110,28 +109,6 @@ pub fn highlight_power(cos: f32, exponent: f32) -> f32 {
 #[inline]
 pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
     d - 2.0 * d.dot(n) * n
-}
-
-/// A camera sample under several bounce limits ([`Integrator::sample_hit_shared`]): the
-/// passes no limit changes once, those it changes per limit.
-#[derive(Debug, Clone, Copy)]
-pub struct SharedSample<const N: usize> {
-    /// The first limit's sample.
-    sample: Sample,
-    beauty: [Vec3A; N],
-    reflection: [Vec3A; N],
-    transmission: [Vec3A; N],
-    rays: [u32; N],
-}
-
-impl<const N: usize> SharedSample<N> {
-    /// The sample under the `i`-th limit (the first's for an index beyond them).
-    #[inline]
-    pub fn limit(&self, i: usize) -> Sample {
-        let Some(&beauty) = self.beauty.get(i) else { return self.sample };
-        let (reflection, transmission, rays) = (self.reflection[i], self.transmission[i], self.rays[i]);
-        Sample { beauty, reflection, transmission, rays, ..self.sample }
-    }
 }
 
 /// What one camera sample's recursion carries: the bounce limits it serves, each

@@ -52,6 +52,12 @@ fn an_antialiased_bounce_sweep_takes_one_trace_and_writes_the_bytes_of_separate_
     sweep_against_trace_each("sampler = \"jittered\"\nsamples = 4\nfilter = { kind = \"tent\", radius = 1.5 }");
 }
 
+#[test]
+fn a_bounce_sweep_over_a_transparent_background_takes_one_trace_and_writes_the_same_bytes() {
+    // Misses are RGBA 0 and the beauty premultiplied, with the composite kept apart.
+    sweep_against_trace_each("transparent_background = true");
+}
+
 /// The sweep of 0, 1, 2, 3 and 5 bounces with `extra` defaults, rendered sharing a
 /// trace and with `--trace-each`: the same files and ray counts.
 fn sweep_against_trace_each(extra: &str) {
