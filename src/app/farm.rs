@@ -25,7 +25,7 @@ pub fn plan(args: &JobArgs, selection: SelectionArgs, json: bool) -> Result<(), 
             let outputs: Vec<String> = e.outputs.iter().map(|p| p.display().to_string()).collect();
             outln!(
                 out,
-                "{:>4} {:<20} {}x{} ×{:<3} {:>12} rays {:>6.2} %  {}",
+                "{:>4} {:<20} {}x{} ×{:<3} {:>12} rays {:>6.2} %  {}{}",
                 e.index,
                 e.name,
                 e.size[0],
@@ -33,7 +33,8 @@ pub fn plan(args: &JobArgs, selection: SelectionArgs, json: bool) -> Result<(), 
                 e.samples,
                 e.estimated_rays,
                 e.relative_cost * 100.0,
-                outputs.join(", ")
+                outputs.join(", "),
+                e.traced_by.map_or(String::new(), |i| format!("  (from job {i}'s trace)"))
             );
         }
     }

@@ -8,10 +8,13 @@
 //! times the job's `width × height × samples` camera rays, is `estimated_rays`.
 //! Whitted tracing costs nearly the same per ray, so rays are the time up to a
 //! machine's speed; `relative_cost` is a job's share of the plan's total (the shares
-//! add up to 1), for sizing chunks and arrays.
+//! add up to 1), for sizing chunks and arrays. Both are a job's cost on its own: when
+//! the jobs of a bounce sweep run in one task they take one trace ([`crate::job::shared`]),
+//! which `traced_by` shows, so a submitter can keep them in one chunk.
 
 use crate::error::Result;
 use crate::job::Job;
+use crate::job::shared::shared_group;
 use crate::render::render;
 use crate::settings::RenderSettings;
 use serde::Serialize;
@@ -40,6 +43,10 @@ pub struct PlanEntry {
     pub estimated_rays: u64,
     /// `estimated_rays` over the plan's total.
     pub relative_cost: f64,
+    /// The index of the job whose trace makes this job's film when the planned jobs run
+    /// in one `raytracer render` (a bounce sweep); `None` (`null`) for a job that
+    /// traces itself.
+    pub traced_by: Option<usize>,
 }
 
 /// The pre-pass grid for a `width × height` image: about [`PREPASS_PIXELS`] pixels,
@@ -75,7 +82,16 @@ pub fn plan(jobs: &[(usize, &Job)]) -> Result<Vec<PlanEntry>> {
             samples: job.settings.samples,
             estimated_rays: estimate_rays(job)?,
             relative_cost: 0.0,
+            traced_by: None,
         });
+    }
+    let all: Vec<&Job> = jobs.iter().map(|&(_, job)| job).collect();
+    let mut first = 0;
+    while first < all.len() {
+        let group = shared_group(&all[first..]).max(1);
+        let head = jobs[first].0;
+        entries.iter_mut().skip(first + 1).take(group - 1).for_each(|e| e.traced_by = Some(head));
+        first += group;
     }
     let total: u64 = entries.iter().map(|e| e.estimated_rays).sum();
     for entry in &mut entries {

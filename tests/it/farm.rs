@@ -136,6 +136,13 @@ fn plan_lists_every_job_in_order_with_outputs_and_costs_that_add_up() {
         assert!(e["estimated_rays"].as_u64().unwrap() >= 40_000, "{e}");
     }
     assert_eq!(plan[0]["name"], "output4_01");
+    // The bounce sweeps 4_04a–d, 4_06a–f and 4_14a–f take their first job's trace.
+    let traced_by: Vec<Option<u64>> = plan.iter().map(|e| e["traced_by"].as_u64()).collect();
+    let mut expected = vec![None; 27];
+    for (head, later) in [(3, 4..7), (8, 9..14), (21, 22..27)] {
+        later.for_each(|i| expected[i] = Some(head));
+    }
+    assert_eq!(traced_by, expected);
     // The estimate is within 10 % of the rays the render counts, job by job.
     let render = raytracer(
         dir.path(),
