@@ -195,6 +195,8 @@ impl<'a> Integrator<'a> {
         hints: &mut OccluderHints,
         limits: [u32; N],
     ) -> SharedSample<N> {
+        // At least one limit: the first is the sample's (a compile-time check).
+        const { assert!(N > 0, "a shared trace serves at least one bounce limit") };
         let ray = *ray;
         let deepest = limits.iter().copied().max().unwrap_or(0);
         let mut rays = Tally { limits, deepest, rays: [1; N], hints };
