@@ -9,12 +9,13 @@
 
 use super::exit::{EXIT_RENDER, exit_code};
 use super::report::{Reporter, Status, Summary};
+use super::shared::{self, Slot};
 use super::task::{self, Started, TaskOptions, TaskReport};
 use super::tile::Tile;
 use crate::error::Error;
 use crate::job::Job;
 use crate::job::run::{JobReport, Trace};
-use crate::job::shared::{Held, shared_group};
+use crate::job::shared::shared_group;
 use crate::output::cleanup;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -71,13 +72,12 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
     // before any later job's, so messages and summaries keep the job order. With
     // fail-fast none is kept, so that no job renders after one that failed.
     let mut pending: Option<Pending<'_>> = None;
-    // Bounce sweeps: not for tiles (a strip each) or `--skip-existing` (which may skip
-    // any job of a group). A job whose film no earlier trace made starts a group of
-    // those after it, so a group whose first job fails before tracing is taken on by
-    // the next.
-    let sharing = options.share_traces && options.task.tile.is_none() && !options.task.skip_existing;
+    // Bounce sweeps, not for tiles (a strip each). A job whose part no earlier trace
+    // made starts a group of the jobs after it that have none either, so a group whose
+    // first job fails (or is found finished) before tracing is taken on by the next.
+    let sharing = options.share_traces && options.task.tile.is_none();
     let all: Vec<&Job> = jobs.iter().map(|(_, job)| job).collect();
-    let mut held: Vec<Option<Held>> = jobs.iter().map(|_| None).collect();
+    let mut slots: Vec<Option<Slot>> = jobs.iter().map(|_| None).collect();
     let settle = |done: Settled<'_>, outcome: &mut BatchOutcome| {
         let summary = summary_line(done.index, done.job, options.task.tile, done.start, done.end, &done.outcome);
         match done.outcome {
@@ -98,12 +98,13 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         if pending.is_none() {
             notes.iter().for_each(|n| reporter.note(n));
         }
-        let film = held.get_mut(position).and_then(Option::take);
+        let slot = slots.get_mut(position).and_then(Option::take);
         let rest = all.get(position..).unwrap_or_default();
-        let group = if sharing && film.is_none() { shared_group(rest) } else { 1 };
+        let later = slots.get_mut(position + 1..).unwrap_or_default();
+        let free = later.iter().take_while(|s| s.is_none()).count();
+        let group = if sharing && slot.is_none() { shared_group(rest).min(free + 1) } else { 1 };
         let others = rest.get(1..group).unwrap_or_default();
-        let later = held.get_mut(position + 1..).unwrap_or_default();
-        let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, film, others, later, options.task, reporter)));
+        let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, slot, others, later, options.task, reporter)));
         let traced = Instant::now();
         if let Some(p) = pending.take() {
             settle(p.complete(reporter), &mut outcome);
@@ -242,31 +243,24 @@ fn begin(job: &Job, task: TaskOptions, reporter: &Reporter) -> Result<Started, E
     task::start(job, task, &progress)
 }
 
-/// Traces `job` with its progress, or starts its files on `film` when an earlier job's
-/// trace made it; with `others` (the jobs after it that share its trace,
-/// [`shared_group`]) their films go into `later`, in order.
+/// Traces `job` with its progress, or starts it from its `slot` when an earlier job's
+/// trace made its part; with `others` (the jobs after it that share its trace,
+/// [`shared_group`]) their parts go into `later`, in order.
 fn begin_in_batch(
     job: &Job,
-    film: Option<Held>,
+    slot: Option<Slot>,
     others: &[&Job],
-    later: &mut [Option<Held>],
+    later: &mut [Option<Slot>],
     task: TaskOptions,
     reporter: &Reporter,
 ) -> Result<Started, Error> {
-    if let Some(film) = film {
-        let rows = u64::from(job.height);
-        reporter.job(&job.name, rows).inc(rows);
-        return job.start_held(film).map(|rendered| Started::Writing { rendered, record: None });
+    if let Some(slot) = slot {
+        return shared::begin_slot(job, slot, &reporter.job(&job.name, u64::from(job.height)));
     }
     if others.is_empty() {
         return begin(job, task, reporter);
     }
-    let progress = reporter.job(&job.name, task::progress_rows(job, task));
-    let (rendered, films) = job.start_shared(others, &|rows| progress.inc(rows));
-    for (slot, film) in later.iter_mut().zip(films) {
-        *slot = Some(film);
-    }
-    rendered.map(|rendered| Started::Writing { rendered, record: None })
+    shared::begin_group(job, others, later, task, &reporter.job(&job.name, task::progress_rows(job, task)))
 }
 
 /// Waits for a job's files and prints its warnings and summary; the report and when
@@ -310,8 +304,9 @@ pub fn summary(report: &JobReport) -> String {
             per_second(rays)
         ),
         Trace::Shared { others, rays: traced, bounces: (low, high) } => format!(
-            "{image} in {seconds:.3} s (+{load:.3} s load), {rays} rays; one trace for it and the {others} jobs after it \
+            "{image} in {seconds:.3} s (+{load:.3} s load), {rays} rays; one trace for it and {} \
              (bounces {low} to {high}): {traced} rays, {:.2} Mrays/s",
+            if *others == 1 { "the job after it".to_string() } else { format!("the {others} jobs after it") },
             per_second(*traced)
         ),
         Trace::From(first) => format!("{image} from {first}'s trace, {rays} rays"),

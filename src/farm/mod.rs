@@ -22,6 +22,7 @@ pub mod plan;
 pub mod record;
 pub mod report;
 pub mod selection;
+pub mod shared;
 pub mod signals;
 pub mod task;
 pub mod tile;

@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::job::Job;
 use crate::job::run::Rendered;
 use crate::render::{RenderStats, render_rows};
+use crate::scene::SceneDesc;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -94,16 +95,21 @@ pub fn start(job: &Job, options: TaskOptions, progress: &JobProgress<'_>) -> Res
     let (desc, world) = job.load()?;
     let fingerprint = Fingerprint::of(job, &desc)?;
     if record::stale(job, &fingerprint).is_none() {
-        return Ok(Started::Done(TaskReport {
-            rendered: false,
-            outputs: job.outputs(),
-            stats: RenderStats::default(),
-            warnings: desc.warnings,
-            summary: None,
-        }));
+        return Ok(Started::Done(skipped(job, &desc)));
     }
     let rendered = job.start_loaded((desc, world), start.elapsed(), &|rows| progress.inc(rows))?;
     Ok(Started::Writing { rendered, record: Some(fingerprint) })
+}
+
+/// The report of `job` (of the scene `desc`) found finished by `--skip-existing`.
+pub fn skipped(job: &Job, desc: &SceneDesc) -> TaskReport {
+    TaskReport {
+        rendered: false,
+        outputs: job.outputs(),
+        stats: RenderStats::default(),
+        warnings: desc.warnings.clone(),
+        summary: None,
+    }
 }
 
 fn whole(report: crate::job::run::JobReport) -> TaskReport {

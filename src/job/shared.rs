@@ -14,6 +14,7 @@ use crate::integrator::SHARED_LIMITS;
 use crate::render::{RenderStats, can_share_bounces, render_shared_bounces, shared_trace_bytes};
 use crate::scene::SceneDesc;
 use crate::settings::RenderSettings;
+use crate::world::World;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -66,11 +67,23 @@ impl Job {
     /// make `self` render alone and return no films.
     pub fn start_shared(&self, others: &[&Job], progress: &(dyn Fn(u64) + Sync)) -> (Result<Rendered>, Vec<Held>) {
         let start = Instant::now();
-        let (desc, world) = match self.load() {
-            Ok(loaded) => loaded,
-            Err(e) => return (Err(e), Vec::new()),
-        };
-        let load_time = start.elapsed();
+        match self.load() {
+            Ok(loaded) => self.start_shared_loaded(others, loaded, start.elapsed(), progress),
+            Err(e) => (Err(e), Vec::new()),
+        }
+    }
+
+    /// [`Job::start_shared`] on `self`'s scene already loaded (which took `load_time`).
+    pub fn start_shared_loaded(
+        &self,
+        others: &[&Job],
+        (desc, world): (SceneDesc, World),
+        load_time: Duration,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (Result<Rendered>, Vec<Held>) {
+        if others.is_empty() {
+            return (self.start_loaded((desc, world), load_time, progress), Vec::new());
+        }
         let limits: Vec<u32> =
             std::iter::once(self).chain(others.iter().copied()).map(|j| j.settings.bounces).collect();
         let start = Instant::now();

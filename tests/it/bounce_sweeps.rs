@@ -154,3 +154,43 @@ fn a_failing_job_of_a_sweep_takes_no_other_job_with_it() {
     // The first fails before tracing: the next traces for those after it.
     failing_sweep(&[0, 1, 2, 3], &["missing", ".", ".", "."], &["failed", "done", "done", "done"]);
 }
+
+#[test]
+fn a_bounce_sweep_under_skip_existing_shares_its_trace_and_skips_what_is_finished() {
+    let dir = scratch();
+    let jobs = sweep_file(dir.path(), &[0, 1, 2, 3], &[]);
+    let each = render(dir.path(), &jobs, "each", &["--trace-each"]);
+    assert!(each.status.success(), "{}", String::from_utf8_lossy(&each.stderr));
+    let run = |expected: [&str; 4], told: &[&str]| {
+        let out = render(dir.path(), &jobs, "run", &["--skip-existing"]);
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{stderr}");
+        let status: Vec<String> =
+            json_lines(&out.stdout).iter().map(|l| l["status"].as_str().unwrap().into()).collect();
+        assert_eq!(status, expected, "{stderr}");
+        for line in told {
+            assert!(stderr.contains(line), "no '{line}' in\n{stderr}");
+        }
+        println!("{status:?}\n{stderr}");
+    };
+    let remove = |names: &[&str]| {
+        for name in names {
+            for file in [format!("{name}.exr"), format!("{name}.tga"), format!("{name}-reflection.png")] {
+                std::fs::remove_file(dir.path().join("run").join(file)).unwrap();
+            }
+        }
+    };
+    // All four from one trace, each recorded; then all four found finished.
+    run(["done"; 4], &["one trace for it and the 3 jobs after it", "b3: 40x30 [", "from b0's trace"]);
+    run(["skipped"; 4], &[]);
+    // The first and the third again: the first traces for the third, the others stay.
+    remove(&["b0", "b2"]);
+    run(["done", "skipped", "done", "skipped"], &["one trace for it and the job after it (bounces 0 to 2)"]);
+    // The second alone: the first is finished, so the second traces, for itself only.
+    remove(&["b1"]);
+    run(["skipped", "done", "skipped", "skipped"], &["b1: 40x30 ["]);
+    for name in listing(&dir.path().join("each")) {
+        let read = |run: &str| std::fs::read(dir.path().join(run).join(&name)).unwrap();
+        assert!(read("run") == read("each"), "{name} differs from the job traced on its own");
+    }
+}
