@@ -101,9 +101,10 @@ pub enum Command {
         /// Skip a job (or tile) whose files exist from an earlier run of the same job.
         #[arg(long)]
         skip_existing: bool,
-        /// Trace every job on its own. Without it, consecutive jobs that differ only in
-        /// bounces (a bounce sweep) take one trace, as deep as the deepest, and each job's
-        /// files are made from it: the same bytes, in about the time of the deepest job.
+        /// Trace every job on its own (to time each). Without it, consecutive jobs that
+        /// differ only in bounces (a bounce sweep) take one trace, as deep as the deepest,
+        /// and each job's files are made from it: the same bytes, in a little more than
+        /// the deepest job's time rather than the sum of all of theirs.
         #[arg(long)]
         trace_each: bool,
         /// What to print.
