@@ -103,8 +103,8 @@ pub enum Command {
         skip_existing: bool,
         /// Trace every job on its own (to time each). Without it, consecutive jobs that
         /// differ only in bounces (a bounce sweep) take one trace, as deep as the deepest,
-        /// and each job's files are made from it: the same bytes, in a little more than
-        /// the deepest job's time rather than the sum of all of theirs.
+        /// and each job's files are made from it: the same bytes, in well under the sum
+        /// of the jobs' times (README, "Bounce sweeps take one trace").
         #[arg(long)]
         trace_each: bool,
         /// What to print.
