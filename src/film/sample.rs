@@ -69,6 +69,17 @@ pub fn is_finite(s: &Sample) -> bool {
         && s.depth.is_finite()
 }
 
+/// Sets every non-finite value of `s` to 0 in place ([`sanitised`]); true when there
+/// was one (a sample for the caller to count).
+#[inline]
+pub fn sanitise(s: &mut Sample) -> bool {
+    let bad = !is_finite(s);
+    if bad {
+        *s = sanitised(s);
+    }
+    bad
+}
+
 /// `s` with every non-finite value (which a valid scene should never produce) set to
 /// 0, so that no reader ever sees NaN or Inf and one bad sample cannot spread through
 /// the filter.

@@ -25,10 +25,7 @@ pub(super) fn traced_packet(
         // through a local cost a copy (a `memcpy` call) per sample.
         *sample = integrator.sample_hit(ray, hit, &mut tally.hints);
         tally.rays += sample.rays as u64;
-        if !sample::is_finite(sample) {
-            tally.non_finite += 1;
-            *sample = sample::sanitised(sample);
-        }
+        tally.non_finite += u64::from(sample::sanitise(sample));
     }
     n
 }

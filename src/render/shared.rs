@@ -113,16 +113,10 @@ fn fill(
         for ((ray, &hit), (x, r)) in packet.rays.iter().zip(&packet.hits).zip(pixels).take(n) {
             let shared = integrator.sample_hit_shared(ray, hit, &mut hints, limits);
             for (i, band) in bands.iter_mut().enumerate() {
-                let raw = shared.limit(i);
+                let mut raw = shared.limit(i);
                 tally.rays[i] += u64::from(raw.rays);
-                // Stored from here: a sample is a few hundred bytes, and copying it out
-                // through a sanitising function cost more than the store.
-                if sample::is_finite(&raw) {
-                    band.store((r * width + x) as usize, &raw);
-                } else {
-                    tally.non_finite[i] += 1;
-                    band.store((r * width + x) as usize, &sample::sanitised(&raw));
-                }
+                tally.non_finite[i] += u64::from(sample::sanitise(&mut raw));
+                band.store((r * width + x) as usize, &raw);
             }
         }
     }
@@ -195,10 +189,7 @@ impl RowSums for SharedSums {
             for (i, (splats, pixel)) in self.splats.iter_mut().zip(&mut self.pixels).enumerate() {
                 let mut raw = shared.limit(i);
                 self.tally.rays[i] += u64::from(raw.rays);
-                if !sample::is_finite(&raw) {
-                    self.tally.non_finite[i] += 1;
-                    raw = sample::sanitised(&raw);
-                }
+                self.tally.non_finite[i] += u64::from(sample::sanitise(&mut raw));
                 splat_sample(splats, pixel, frame, queued, row, &raw);
             }
         }
