@@ -14,7 +14,7 @@
 
 use crate::error::Result;
 use crate::job::Job;
-use crate::job::shared::shared_group;
+use crate::job::shared::shared_groups;
 use crate::render::render;
 use crate::settings::RenderSettings;
 use serde::Serialize;
@@ -87,9 +87,8 @@ pub fn plan(jobs: &[(usize, &Job)]) -> Result<Vec<PlanEntry>> {
     }
     let all: Vec<&Job> = jobs.iter().map(|&(_, job)| job).collect();
     let mut first = 0;
-    while first < all.len() {
-        let group = shared_group(&all[first..]).max(1);
-        let head = jobs[first].0;
+    for group in shared_groups(&all) {
+        let Some(&(head, _)) = jobs.get(first) else { break };
         entries.iter_mut().skip(first + 1).take(group - 1).for_each(|e| e.traced_by = Some(head));
         first += group;
     }

@@ -48,6 +48,19 @@ pub fn shared_group(jobs: &[&Job]) -> usize {
     n
 }
 
+/// The sizes of the groups `jobs` fall into when they run in one batch in which every
+/// job traces (none fails or is skipped): [`shared_group`] from each group's first job.
+pub fn shared_groups(jobs: &[&Job]) -> Vec<usize> {
+    let mut groups = Vec::new();
+    let mut first = 0;
+    while first < jobs.len() {
+        let group = shared_group(&jobs[first..]).max(1);
+        groups.push(group);
+        first += group;
+    }
+    groups
+}
+
 impl Job {
     /// True when `other` renders what `self` renders but for the bounce limit: the same
     /// scene, size, film and settings, a fixed number of samples per pixel.

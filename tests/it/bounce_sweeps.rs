@@ -6,7 +6,7 @@
 use crate::bad_input::listing;
 use crate::harness::*;
 use raytracer::job::load::{LoadOptions, load_str};
-use raytracer::job::shared::shared_group;
+use raytracer::job::shared::{shared_group, shared_groups};
 use std::path::Path;
 
 fn json_lines(stdout: &[u8]) -> Vec<serde_json::Value> {
@@ -113,10 +113,7 @@ fn only_consecutive_jobs_that_differ_in_bounces_alone_share_within_the_limits() 
     let file = load_str(&dir.path().join("jobs.toml"), &text, &LoadOptions::default()).unwrap();
     let jobs: Vec<_> = file.jobs.iter().collect();
     let names: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
-    let mut groups = Vec::new();
-    while groups.iter().sum::<usize>() < jobs.len() {
-        groups.push(shared_group(&jobs[groups.iter().sum::<usize>()..]));
-    }
+    let groups = shared_groups(&jobs);
     // a0 a1 | other_scene | other_size | other_weight | aa1 aa2 | adaptive1 | adaptive2 | passes
     // | s0…s7 | s8 s9 | big0 | big1
     assert_eq!(groups, [2, 1, 1, 1, 2, 1, 1, 1, 8, 2, 1, 1], "{names:?}");
