@@ -7,10 +7,13 @@
 //! shortened interval no longer reaches; any-hit traversal stops at the first hit.
 
 mod collapse;
+mod stack;
 
 use crate::geometry::{Aabb, Ray};
 pub(super) use collapse::LeafSlots;
 use glam::{Vec3A, Vec4};
+pub(super) use stack::Stack;
+use stack::{SHALLOW_STACK, ShallowStack, TraversalStack};
 
 /// Top bit of a child reference: a leaf.
 const LEAF: u32 = 1 << 31;
@@ -22,12 +25,9 @@ const MAX_LEAF_ITEMS: u32 = 1 << COUNT_BITS;
 const MAX_ITEMS: u32 = (LEAF >> COUNT_BITS) - MAX_LEAF_ITEMS;
 /// Traversal stack entries. Collapsing opens two binary levels per 4-wide node, so
 /// the depth is at most half the binary tree's (≤ 64) plus one, and each level
-/// pushes at most three entries; [`Bvh4::build`] checks the bound.
+/// pushes at most three entries; `Plan::finish` checks the bound.
 pub(super) const STACK: usize = 128;
-/// The stack of shallow trees (depth ≤ 10: a million leaves). Traversal picks the
-/// stack by depth because zeroing 1 KiB per ray costs more than a small tree's whole
-/// traversal, and a stack cannot be left uninitialised without `unsafe`.
-const SHALLOW_STACK: usize = 32;
+
 /// Far-side widening of the slab test (Ize 2013): rounding can never reject a box the
 /// ray really crosses, which would break the triangles' watertightness.
 pub(super) const FAR_SCALE: f32 = 1.000_000_4;
@@ -175,7 +175,7 @@ pub struct BvhStats {
 #[derive(Debug, Clone)]
 pub struct Bvh4 {
     pub(super) nodes: Vec<Node4>,
-    /// Most entries a traversal can stack: three per level.
+    /// Most entries a traversal can stack: three per level (at most [`STACK`]).
     stack_need: usize,
 }
 
@@ -207,17 +207,21 @@ impl Bvh4 {
     #[inline]
     pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
         if self.stack_need <= SHALLOW_STACK {
-            self.closest_with::<SHALLOW_STACK>(ray, t_max, leaf)
+            self.closest_with::<ShallowStack<(u32, f32)>>(ray, t_max, leaf)
         } else {
-            self.closest_with::<STACK>(ray, t_max, leaf)
+            self.closest_with::<Stack<(u32, f32)>>(ray, t_max, leaf)
         }
     }
 
     #[inline(always)]
-    fn closest_with<const N: usize>(&self, ray: &BoxRay, mut t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
+    fn closest_with<S: TraversalStack<(u32, f32)>>(
+        &self,
+        ray: &BoxRay,
+        mut t_max: f32,
+        leaf: &mut impl ClosestLeaves,
+    ) -> Option<f32> {
         let mut found = None;
-        let mut stack = [(0u32, 0.0f32); N];
-        let mut top = 0usize;
+        let mut stack = S::empty();
         let mut current = 0u32;
         loop {
             if current & LEAF == 0 {
@@ -236,12 +240,11 @@ impl Bvh4 {
                     let (ea, eb) = ((node.child[a], dist[a]), (node.child[b], dist[b]));
                     if mask == 0 {
                         let (near, far) = if ea.1 <= eb.1 { (ea, eb) } else { (eb, ea) };
-                        stack[top] = far;
-                        top += 1;
+                        stack.push_entry(far);
                         current = near.0;
                         continue;
                     }
-                    current = push_sorted(&mut stack, &mut top, [ea, eb], mask, node, &dist);
+                    current = push_sorted(&mut stack, [ea, eb], mask, node, &dist);
                     continue;
                 }
             } else if let Some(t) = leaf.test(leaf_first(current), leaf_count(current), t_max) {
@@ -250,11 +253,7 @@ impl Bvh4 {
             }
             // Pop until an entry still starts within the (possibly shortened) interval.
             loop {
-                if top == 0 {
-                    return found;
-                }
-                top -= 1;
-                let (child, near) = stack[top];
+                let Some((child, near)) = stack.pop_entry() else { return found };
                 if near <= t_max * FAR_SCALE {
                     current = child;
                     break;
@@ -290,16 +289,15 @@ impl Bvh4 {
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
         if self.stack_need <= SHALLOW_STACK {
-            self.any_with::<SHALLOW_STACK>(ray, t_max, leaf)
+            self.any_with::<ShallowStack<u32>>(ray, t_max, leaf)
         } else {
-            self.any_with::<STACK>(ray, t_max, leaf)
+            self.any_with::<Stack<u32>>(ray, t_max, leaf)
         }
     }
 
     #[inline(always)]
-    fn any_with<const N: usize>(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
-        let mut stack = [0u32; N];
-        let mut top = 0usize;
+    fn any_with<S: TraversalStack<u32>>(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
+        let mut stack = S::empty();
         let mut current = 0u32;
         loop {
             if current & LEAF == 0 {
@@ -310,8 +308,7 @@ impl Bvh4 {
                     current = node.child[mask.trailing_zeros() as usize];
                     mask &= mask - 1;
                     while mask != 0 {
-                        stack[top] = node.child[mask.trailing_zeros() as usize];
-                        top += 1;
+                        stack.push_entry(node.child[mask.trailing_zeros() as usize]);
                         mask &= mask - 1;
                     }
                     continue;
@@ -319,11 +316,8 @@ impl Bvh4 {
             } else if leaf.test(leaf_first(current), leaf_count(current)) {
                 return true;
             }
-            if top == 0 {
-                return false;
-            }
-            top -= 1;
-            current = stack[top];
+            let Some(next) = stack.pop_entry() else { return false };
+            current = next;
         }
     }
 }
@@ -349,9 +343,8 @@ pub(super) fn leaf_count(reference: u32) -> u32 {
 /// Three or four children hit: pushes all but the nearest, farthest first, and returns
 /// the nearest.
 #[inline(always)]
-fn push_sorted<const N: usize>(
-    stack: &mut [(u32, f32); N],
-    top: &mut usize,
+fn push_sorted(
+    stack: &mut impl TraversalStack<(u32, f32)>,
     first: [(u32, f32); 2],
     mut mask: u32,
     node: &Node4,
@@ -374,8 +367,7 @@ fn push_sorted<const N: usize>(
         }
     }
     for entry in &entries[..n - 1] {
-        stack[*top] = *entry;
-        *top += 1;
+        stack.push_entry(*entry);
     }
     entries[n - 1].0
 }

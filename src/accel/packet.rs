@@ -15,7 +15,7 @@
 //! Packets whose rays do not agree on the sign of each direction component (so that
 //! they would enter boxes through different sides) are traced ray by ray by the caller.
 
-use super::bvh4::{BoxRay, Bvh4, FAR_SCALE, Node4, STACK, is_leaf, leaf_count, leaf_first};
+use super::bvh4::{BoxRay, Bvh4, FAR_SCALE, Node4, Stack, is_leaf, leaf_count, leaf_first};
 use crate::geometry::Ray;
 use glam::{Vec3A, Vec4};
 
@@ -141,8 +141,7 @@ impl Bvh4 {
         t_max: &mut [f32],
         leaves: &mut impl PacketClosest,
     ) {
-        let mut stack = [(0u32, 0.0f32); STACK];
-        let mut top = 0usize;
+        let mut stack = Stack::<(u32, f32)>::new();
         let mut current = 0u32;
         let mut t_far = t_max.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         loop {
@@ -179,18 +178,13 @@ impl Bvh4 {
             inner[..n].sort_unstable_by(|a, b| b.1.total_cmp(&a.1));
             if n > 0 {
                 for entry in &inner[..n - 1] {
-                    stack[top] = *entry;
-                    top += 1;
+                    stack.push(*entry);
                 }
                 current = inner[n - 1].0;
                 continue;
             }
             loop {
-                if top == 0 {
-                    return;
-                }
-                top -= 1;
-                let (child, near) = stack[top];
+                let Some((child, near)) = stack.pop() else { return };
                 if near <= t_far * FAR_SCALE {
                     current = child;
                     break;
@@ -211,8 +205,7 @@ impl Bvh4 {
     ) {
         let t_far = t_max.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let mut open = blocked.iter().filter(|b| !**b).count();
-        let mut stack = [0u32; STACK];
-        let mut top = 0usize;
+        let mut stack = Stack::<u32>::new();
         let mut current = 0u32;
         loop {
             let node = &self.nodes[current as usize];
@@ -243,17 +236,13 @@ impl Bvh4 {
                 current = node.child[rest.trailing_zeros() as usize];
                 rest &= rest - 1;
                 while rest != 0 {
-                    stack[top] = node.child[rest.trailing_zeros() as usize];
-                    top += 1;
+                    stack.push(node.child[rest.trailing_zeros() as usize]);
                     rest &= rest - 1;
                 }
                 continue;
             }
-            if top == 0 {
-                return;
-            }
-            top -= 1;
-            current = stack[top];
+            let Some(next) = stack.pop() else { return };
+            current = next;
         }
     }
 }

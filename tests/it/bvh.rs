@@ -4,6 +4,7 @@
 //! same triangle too.
 
 use crate::harness::*;
+use glam::Vec3A;
 use raytracer::accel::Triangles;
 use raytracer::commands::bench::mesh::{self, MeshKind};
 use raytracer::commands::bench::{make, trace};
@@ -28,16 +29,21 @@ fn check_mesh(name: &str, rays: usize) {
 }
 
 fn check_triangles(name: &str, triangles: &[Triangle], rays: usize) {
-    let triangles = triangles.to_vec();
-    let sphere = make::bounding_sphere(&triangles);
-    let set = Triangles::new(&triangles).unwrap();
-    assert!(set.has_bvh());
+    let sphere = make::bounding_sphere(triangles);
     let mut all = make::random(sphere, rays, 11);
     // Primary-style rays from outside too: a coarse grid of the benchmark camera.
     all.extend(make::primary(sphere).into_iter().step_by(997).take(rays));
+    check_rays(name, triangles, &all);
+}
+
+/// [`check_triangles`] on the rays `all`, of which more than a twentieth must hit.
+fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
+    let set = Triangles::new(triangles).unwrap();
+    assert!(set.has_bvh());
+    let rays = all.len() / 2;
     let (mut hits, mut blocked) = (0, 0);
     for (i, ray) in all.iter().enumerate() {
-        let expected = brute_force(&triangles, ray);
+        let expected = brute_force(triangles, ray);
         let found = set.closest(ray, 0.0, f32::INFINITY);
         assert_eq!(
             expected.map(|e| e.0.to_bits()),
@@ -55,7 +61,7 @@ fn check_triangles(name: &str, triangles: &[Triangle], rays: usize) {
         blocked += occluded as usize;
         // A shorter interval: occluded exactly when the nearest hit is inside it.
         let t_max = expected.map_or(1.0, |e| e.0 * 0.999);
-        let expect_short = brute_force(&triangles, ray).is_some_and(|e| e.0 < t_max);
+        let expect_short = brute_force(triangles, ray).is_some_and(|e| e.0 < t_max);
         assert_eq!(set.occluded(ray, 0.0, t_max), expect_short, "{name}: ray {i}: short occlusion");
     }
     assert!(hits > rays / 10 && blocked == hits, "{name}: only {hits} hits of {}", all.len());
@@ -86,6 +92,36 @@ fn bvh_matches_brute_force_on_generated_meshes() {
             .collect();
         check_triangles(&format!("{kind:?}"), &triangles, 400);
     }
+}
+
+#[test]
+fn bvh_matches_brute_force_on_a_tree_deeper_than_the_shallow_stack() {
+    // Triangles whose boxes nest (each holds the one before): the SAH peels off one
+    // triangle a level, so the tree is deep for its size, and traversal takes the
+    // stack of deep trees (an `ArrayVec`) rather than the zeroed array of shallow ones.
+    let triangles: Vec<Triangle> = (0..3000)
+        .map(|i| {
+            let s = 1.001f32.powi(i);
+            // Nearly flat, facing the benchmark camera (on +z), each tilted a little more.
+            let (low, high) = (-0.01 * s, 0.01 * s * (1.0 + 0.001 * i as f32));
+            Triangle { v: [Vec3A::new(-s, -s, low), Vec3A::new(s, -s, high), Vec3A::new(0.0, s, low)] }
+        })
+        .collect();
+    let depth = Triangles::new(&triangles).unwrap().stats().unwrap().depth;
+    assert!(depth >= 10, "the tree is only {depth} levels deep: it tests the shallow stack");
+    // Random rays, and as many aimed at a triangle's centre from a random point.
+    let sphere = make::bounding_sphere(&triangles);
+    let mut rays = make::random(sphere, 400, 5);
+    let aimed: Vec<Ray> = rays
+        .iter()
+        .enumerate()
+        .map(|(k, ray)| {
+            let target = triangles[k * 7919 % triangles.len()].v.iter().sum::<Vec3A>() / 3.0;
+            Ray::new(ray.origin, (target - ray.origin).normalize())
+        })
+        .collect();
+    rays.extend(aimed);
+    check_rays("nested", &triangles, &rays);
 }
 
 /// `bench make-mesh`, `make-rays` and `rays --both --json` from the command line: every

@@ -1,0 +1,66 @@
+//! Traversal stacks: what a closest-hit or any-hit walk keeps of the children it
+//! will come back to.
+
+use super::STACK;
+use arrayvec::ArrayVec;
+
+/// The stack of shallow trees (depth ≤ 9: up to 4⁹ leaves, the course's meshes and
+/// anything to a few hundred thousand triangles): an array zeroed per ray, which for
+/// so few entries is a few stores (at 32 entries and its length, 264 bytes, the
+/// compiler made it a `memset` call) and fewer instructions than an `ArrayVec`.
+pub(super) const SHALLOW_STACK: usize = 30;
+
+/// The stack of deeper trees: an `ArrayVec`, whose storage starts uninitialised.
+/// Zeroing an array of [`STACK`] entries per ray was a 1 KiB `memset`, 4–6 % of a
+/// primary ray's time on the 1M–2.56M meshes (README, "Big meshes"), and leaving an
+/// array uninitialised by hand needs `unsafe`, which this crate forbids.
+pub(in crate::accel) type Stack<T> = ArrayVec<T, STACK>;
+
+/// What traversal needs of a stack: it never holds more than the tree's
+/// `stack_need` entries, which `Plan::finish` checked against [`STACK`].
+pub(super) trait TraversalStack<T> {
+    /// A stack holding nothing.
+    fn empty() -> Self;
+    /// Puts `entry` on top.
+    fn push_entry(&mut self, entry: T);
+    /// Takes the top entry, if any.
+    fn pop_entry(&mut self) -> Option<T>;
+}
+
+impl<T> TraversalStack<T> for Stack<T> {
+    #[inline(always)]
+    fn empty() -> Self {
+        ArrayVec::new()
+    }
+    #[inline(always)]
+    fn push_entry(&mut self, entry: T) {
+        self.push(entry);
+    }
+    #[inline(always)]
+    fn pop_entry(&mut self) -> Option<T> {
+        self.pop()
+    }
+}
+
+/// A zeroed array and its length: [`SHALLOW_STACK`] entries.
+pub(super) struct ShallowStack<T> {
+    entries: [T; SHALLOW_STACK],
+    len: usize,
+}
+
+impl<T: Copy + Default> TraversalStack<T> for ShallowStack<T> {
+    #[inline(always)]
+    fn empty() -> Self {
+        ShallowStack { entries: [T::default(); SHALLOW_STACK], len: 0 }
+    }
+    #[inline(always)]
+    fn push_entry(&mut self, entry: T) {
+        self.entries[self.len] = entry;
+        self.len += 1;
+    }
+    #[inline(always)]
+    fn pop_entry(&mut self) -> Option<T> {
+        self.len = self.len.checked_sub(1)?;
+        Some(self.entries[self.len])
+    }
+}
