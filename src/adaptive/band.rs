@@ -141,14 +141,10 @@ impl Band {
     /// The camera sample at image point `(u, v)`, with non-finite values set to 0.
     #[inline]
     fn traced(&mut self, integrator: &Integrator<'_>, u: f32, v: f32, hints: &mut OccluderHints) -> Sample {
-        let raw = integrator.sample_with(u, v, hints);
-        self.rays += u64::from(raw.rays);
-        if sample::is_finite(&raw) {
-            raw
-        } else {
-            self.non_finite += 1;
-            sample::sanitised(&raw)
-        }
+        let mut traced = integrator.sample_with(u, v, hints);
+        self.rays += u64::from(traced.rays);
+        self.non_finite += u64::from(sample::sanitise(&mut traced));
+        traced
     }
 
     /// The band's sums, with the fallback of every pixel its own samples never weighed.
