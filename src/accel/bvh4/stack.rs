@@ -11,9 +11,10 @@ use arrayvec::ArrayVec;
 pub(super) const SHALLOW_STACK: usize = 30;
 
 /// The stack of deeper trees: an `ArrayVec`, whose storage starts uninitialised.
-/// Zeroing an array of [`STACK`] entries per ray was a 1 KiB `memset`, 4–6 % of a
-/// primary ray's time on the 1M–2.56M meshes (README, "Big meshes"), and leaving an
-/// array uninitialised by hand needs `unsafe`, which this crate forbids.
+/// Zeroing an array of [`STACK`] entries per ray was a 1 KiB `memset`: without it the
+/// 2.56M subdivided mesh's primary rays are 6–16 % faster (README, "Deep trees' stacks
+/// start uninitialised"). Leaving an array uninitialised by hand needs `unsafe`, which
+/// this crate forbids.
 pub(in crate::accel) type Stack<T> = ArrayVec<T, STACK>;
 
 /// What traversal needs of a stack: it never holds more than the tree's
