@@ -18,18 +18,48 @@ pub(crate) fn compress(raw: &[u8]) -> Option<Vec<u8>> {
     if raw.is_empty() {
         return None;
     }
-    let predicted = predicted(raw);
     let mut encoder =
         flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), flate2::Compression::new(LEVEL));
-    // Writing into a Vec cannot fail.
-    encoder.write_all(&predicted).ok()?;
+    // The predicted bytes go to the encoder a chunk at a time through one small buffer
+    // rather than a second block-sized one, zeroed and written first (assignment4: 2.4 %
+    // fewer instructions, README "EXR overhead"); the deflate stream does not depend on
+    // how its input is cut. Writing into a Vec cannot fail.
+    let mut chunk = [0u8; PREDICTED_CHUNK];
+    predicted_in_chunks(&split(raw), &mut chunk, |bytes| encoder.write_all(bytes).ok())?;
     let compressed = encoder.finish().ok()?;
     (compressed.len() < raw.len()).then_some(compressed)
 }
 
+/// Bytes of predicted output handed to the encoder at a time (on the stack).
+const PREDICTED_CHUNK: usize = 16 * 1024;
+
 /// The even bytes of `raw`, then its odd ones, each replaced by its difference from
 /// the byte before it, + 128 (the first kept as is): OpenEXR's ZIP predictor.
+#[cfg(test)]
 fn predicted(raw: &[u8]) -> Vec<u8> {
+    let split = split(raw);
+    let mut predicted = vec![0u8; raw.len()];
+    predict(&split, 0, &mut predicted);
+    predicted
+}
+
+/// The predicted bytes of the split bytes `split`, handed to `sink` in pieces of at most
+/// `buffer.len()` (made in `buffer`), in order; stops at the first `None` from `sink`.
+fn predicted_in_chunks(split: &[u8], buffer: &mut [u8], mut sink: impl FnMut(&[u8]) -> Option<()>) -> Option<()> {
+    let step = buffer.len().max(1);
+    let mut start = 0;
+    while start < split.len() {
+        let end = (start + step).min(split.len());
+        let Some(out) = buffer.get_mut(..end - start) else { break };
+        predict(split, start, out);
+        sink(out)?;
+        start = end;
+    }
+    Some(())
+}
+
+/// The even bytes of `raw`, then its odd ones.
+fn split(raw: &[u8]) -> Vec<u8> {
     let mut split = vec![0u8; raw.len()];
     let (even, odd) = split.split_at_mut(raw.len().div_ceil(2));
     let done = split_pairs(raw, even, odd);
@@ -37,15 +67,23 @@ fn predicted(raw: &[u8]) -> Vec<u8> {
     for (i, &byte) in raw[2 * done..].iter().enumerate() {
         if i % 2 == 0 { even[done + i / 2] = byte } else { odd[done + i / 2] = byte }
     }
-    let mut predicted = vec![0u8; raw.len()];
-    if let (Some(first), Some(&byte)) = (predicted.first_mut(), split.first()) {
+    split
+}
+
+/// The predicted bytes `start..start + out.len()` of `split` (the split bytes): each
+/// one's difference from the byte before it, + 128, and the first byte as it is.
+fn predict(split: &[u8], start: usize, out: &mut [u8]) {
+    let end = start + out.len();
+    let mut from = start;
+    if start == 0 {
+        let (Some(first), Some(&byte)) = (out.first_mut(), split.first()) else { return };
         *first = byte;
-        let done = 1 + differences(&split[1..], &split[..split.len() - 1], &mut predicted[1..]);
-        for i in done..split.len() {
-            predicted[i] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
-        }
+        from = 1;
     }
-    predicted
+    let done = from + differences(&split[from..end], &split[from - 1..end - 1], &mut out[from - start..]);
+    for i in done..end {
+        out[i - start] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
+    }
 }
 
 // Both passes are written with SSE2 (every x86-64 CPU has it) through `safe_arch`, as
@@ -140,7 +178,13 @@ mod tests {
 
     #[test]
     fn the_exr_crate_reads_our_zip_blocks_back() {
-        let (width, lines) = (37, 16);
+        // One block; 4 channels of a 4K-wide line make one across several predicted chunks.
+        for (width, lines) in [(37, 16), (4 * 3840, 16)] {
+            reads_back(width, lines);
+        }
+    }
+
+    fn reads_back(width: usize, lines: usize) {
         let raw: Vec<u8> = (0..width * lines).flat_map(|i| ((i % 53) as f32 * 0.125).to_le_bytes()).collect();
         let compressed = compress(&raw).expect("a smooth ramp compresses");
         assert!(compressed.len() < raw.len() / 2);
@@ -152,7 +196,7 @@ mod tests {
     #[test]
     fn the_predictor_is_the_formats_definition() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
-        for len in (0..200usize).chain([1021, 4096, 4099]) {
+        for len in (0..200usize).chain([1021, 4096, 4099, PREDICTED_CHUNK + 37, 2 * PREDICTED_CHUNK]) {
             let raw: Vec<u8> = (0..len)
                 .map(|i| {
                     state ^= state << 13;
@@ -173,6 +217,16 @@ mod tests {
                 expected[i] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
             }
             assert_eq!(predicted(&raw), expected, "length {len}");
+            // In pieces, as the compressor takes them, whatever their size.
+            for piece in [1, 15, 16, 17, 1000, PREDICTED_CHUNK] {
+                let mut joined = Vec::with_capacity(len);
+                let mut buffer = vec![0u8; piece];
+                predicted_in_chunks(&split, &mut buffer, |bytes| {
+                    joined.extend_from_slice(bytes);
+                    Some(())
+                });
+                assert_eq!(joined, expected, "length {len} in pieces of {piece}");
+            }
         }
     }
 
