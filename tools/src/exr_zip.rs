@@ -21,7 +21,7 @@ pub(crate) fn compress(raw: &[u8]) -> Option<Vec<u8>> {
     let mut encoder =
         flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), flate2::Compression::new(LEVEL));
     // The predicted bytes go to the encoder a chunk at a time through one small buffer
-    // rather than a second block-sized one, zeroed and written first (assignment4: 2.4 %
+    // rather than a second block-sized one, zeroed and written first (assignment4: 2.5 %
     // fewer instructions, README "EXR overhead"); the deflate stream does not depend on
     // how its input is cut. Writing into a Vec cannot fail.
     let mut chunk = [0u8; PREDICTED_CHUNK];
@@ -44,7 +44,8 @@ fn predicted(raw: &[u8]) -> Vec<u8> {
 }
 
 /// The predicted bytes of the split bytes `split`, handed to `sink` in pieces of at most
-/// `buffer.len()` (made in `buffer`), in order; stops at the first `None` from `sink`.
+/// `buffer.len()` (made in `buffer`, which must not be empty), in order; stops at the
+/// first `None` from `sink`.
 fn predicted_in_chunks(split: &[u8], buffer: &mut [u8], mut sink: impl FnMut(&[u8]) -> Option<()>) -> Option<()> {
     let step = buffer.len().max(1);
     let mut start = 0;
@@ -178,7 +179,8 @@ mod tests {
 
     #[test]
     fn the_exr_crate_reads_our_zip_blocks_back() {
-        // One block; 4 channels of a 4K-wide line make one across several predicted chunks.
+        // A small block, and one the size of four channels of a 4K-wide block (983 KB),
+        // which the compressor takes in many pieces.
         for (width, lines) in [(37, 16), (4 * 3840, 16)] {
             reads_back(width, lines);
         }
