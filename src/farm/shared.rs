@@ -7,11 +7,10 @@
 use super::fingerprint::Fingerprint;
 use super::record;
 use super::report::JobProgress;
-use super::task::{Started, TaskOptions, TaskReport, skipped};
+use super::task::{Started, TaskOptions, TaskReport, Unfinished, skipped, unfinished};
 use crate::error::Result;
 use crate::job::Job;
 use crate::job::shared::Held;
-use std::time::Instant;
 
 /// A later job's part of a shared trace, waiting for its turn.
 pub enum Slot {
@@ -39,12 +38,10 @@ pub fn begin_group(
         }
         return rendered.map(|rendered| Started::Writing { rendered, record: None });
     }
-    let start = Instant::now();
-    let (desc, world) = job.load()?;
-    let fingerprint = Fingerprint::of(job, &desc)?;
-    if record::stale(job, &fingerprint).is_none() {
-        return Ok(Started::Done(skipped(job, &desc)));
-    }
+    let Unfinished { desc, world, fingerprint, start } = match unfinished(job)? {
+        Ok(unfinished) => unfinished,
+        Err(skipped) => return Ok(Started::Done(skipped)),
+    };
     // The jobs of the scene `desc` have their fingerprints from it too. One that cannot
     // be taken is left out of the trace: at its turn it fails (or renders) on its own.
     let mut unfinished = Vec::new();

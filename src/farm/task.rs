@@ -12,6 +12,7 @@ use crate::job::Job;
 use crate::job::run::Rendered;
 use crate::render::{RenderStats, render_rows};
 use crate::scene::SceneDesc;
+use crate::world::World;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -87,18 +88,41 @@ pub fn start(job: &Job, options: TaskOptions, progress: &JobProgress<'_>) -> Res
     if let Some(tile) = options.tile {
         return run_tile(job, tile, options.skip_existing, progress).map(Started::Done);
     }
-    let start = Instant::now();
     if !options.skip_existing {
         let rendered = job.start(&|rows| progress.inc(rows))?;
         return Ok(Started::Writing { rendered, record: None });
     }
+    let Unfinished { desc, world, fingerprint, start } = match unfinished(job)? {
+        Ok(unfinished) => unfinished,
+        Err(skipped) => return Ok(Started::Done(skipped)),
+    };
+    let rendered = job.start_loaded((desc, world), start.elapsed(), &|rows| progress.inc(rows))?;
+    Ok(Started::Writing { rendered, record: Some(fingerprint) })
+}
+
+/// A job `--skip-existing` must render: its scene loaded, the fingerprint to record
+/// once its files are complete, and when loading began.
+pub struct Unfinished {
+    /// The scene as parsed.
+    pub desc: SceneDesc,
+    /// The scene built for tracing.
+    pub world: World,
+    /// What [`record::write`] records for the job.
+    pub fingerprint: Fingerprint,
+    /// When the load began (its time is the job's load time).
+    pub start: Instant,
+}
+
+/// Loads `job` and decides for `--skip-existing`: the job to render, or (`Err`) the
+/// report of a job an earlier run finished.
+pub fn unfinished(job: &Job) -> Result<std::result::Result<Unfinished, TaskReport>> {
+    let start = Instant::now();
     let (desc, world) = job.load()?;
     let fingerprint = Fingerprint::of(job, &desc)?;
     if record::stale(job, &fingerprint).is_none() {
-        return Ok(Started::Done(skipped(job, &desc)));
+        return Ok(Err(skipped(job, &desc)));
     }
-    let rendered = job.start_loaded((desc, world), start.elapsed(), &|rows| progress.inc(rows))?;
-    Ok(Started::Writing { rendered, record: Some(fingerprint) })
+    Ok(Ok(Unfinished { desc, world, fingerprint, start }))
 }
 
 /// The report of `job` (of the scene `desc`) found finished by `--skip-existing`.
