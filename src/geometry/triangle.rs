@@ -86,13 +86,20 @@ impl Triangle {
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
+        let straddles = |u: f32, v: f32, w: f32| (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0);
+        // Both signs: a miss, also after the f64 redo (a nonzero f32 edge function has
+        // the exact one's sign, rounding being monotonic), so ties are redone only when
+        // the signs leave the hit open. The 4-wide test does the same.
+        if straddles(u, v, w) {
+            return None;
+        }
         if u == 0.0 || v == 0.0 || w == 0.0 {
             u = (cx as f64 * by as f64 - cy as f64 * bx as f64) as f32;
             v = (ax as f64 * cy as f64 - ay as f64 * cx as f64) as f32;
             w = (bx as f64 * ay as f64 - by as f64 * ax as f64) as f32;
-        }
-        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-            return None;
+            if straddles(u, v, w) {
+                return None;
+            }
         }
         let det = u + v + w;
         if det == 0.0 {

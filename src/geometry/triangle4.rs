@@ -126,17 +126,22 @@ impl Triangle4 {
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
         let zero = Vec4::ZERO;
-        let tie = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
-        if tie != 0 {
-            [u, v, w] = redo_in_f64(tie, [ax, ay, bx, by, cx, cy], [u, v, w]);
-        }
-        let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
-        let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
-        let inside = !(negative & positive);
-        // Most blocks a ray reaches miss on every lane: skip the distance then.
-        if inside.bitmask() == 0 {
+        // Most blocks a ray reaches miss on every lane: give up before the ties and the
+        // distance then. A lane whose edge functions have both signs misses whatever the
+        // f64 redo gives, since a nonzero f32 edge function has the sign of the exact one
+        // (rounding is monotonic) and so has the redo; so only the other lanes' ties are
+        // redone. That gives the hits redoing every tie gave, but where a tiny f32 value's
+        // f64 twin underflows to zero (coordinates near 1e-17), which keeps the exact sign.
+        let mut miss = straddles(u, v, w);
+        if miss.bitmask() == 0b1111 {
             return Hit4 { t: zero, mask: 0, v, w, inv_det: zero };
         }
+        let tie = ((u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)) & !miss).bitmask();
+        if tie != 0 {
+            [u, v, w] = redo_in_f64(tie, [ax, ay, bx, by, cx, cy], [u, v, w]);
+            miss = straddles(u, v, w);
+        }
+        let inside = !miss;
         let det = u + v + w;
         let t_scaled = sz * (u * az + v * bz + w * cz);
         let inv_det = det.recip();
@@ -144,6 +149,15 @@ impl Triangle4 {
         let hit: BVec4A = inside & det.cmpne(zero) & t.cmpgt(Vec4::splat(t_min));
         Hit4 { t, mask: hit.bitmask(), v, w, inv_det }
     }
+}
+
+/// Lanes whose edge functions have both signs (the ray passes outside the triangle).
+/// Through the smallest and largest of the three: fewer operations than three signs of
+/// each kind. A lane with a NaN may come out either way; it never hits (its determinant
+/// is NaN), and a lane with a zero and a NaN is never counted as straddling.
+#[inline(always)]
+fn straddles(u: Vec4, v: Vec4, w: Vec4) -> BVec4A {
+    u.min(v).min(w).cmplt(Vec4::ZERO) & u.max(v).max(w).cmpgt(Vec4::ZERO)
 }
 
 /// Recomputes the edge functions of the lanes in `lanes` in f64, as the scalar test does
@@ -218,6 +232,79 @@ mod tests {
                 assert_eq!(scalar, wide);
             }
         }
+    }
+
+    /// The test as it was before ties were redone only on lanes that may hit: every
+    /// tie redone in f64, then the signs. Also says whether there was a tie.
+    fn redo_every_tie(tri: &Triangle, ray: &Ray) -> (Option<[u32; 3]>, bool) {
+        let pre = RayPre::new(ray);
+        let (kx, ky, kz, s) = (pre.kx, pre.ky, pre.kz, pre.shear);
+        let [a, b, c] = tri.v.map(|p| p - ray.origin);
+        let (ax, ay) = (a[kx] - s.x * a[kz], a[ky] - s.y * a[kz]);
+        let (bx, by) = (b[kx] - s.x * b[kz], b[ky] - s.y * b[kz]);
+        let (cx, cy) = (c[kx] - s.x * c[kz], c[ky] - s.y * c[kz]);
+        let (mut u, mut v, mut w) = (cx * by - cy * bx, ax * cy - ay * cx, bx * ay - by * ax);
+        let tie = u == 0.0 || v == 0.0 || w == 0.0;
+        if tie {
+            let f = f64::from;
+            u = (f(cx) * f(by) - f(cy) * f(bx)) as f32;
+            v = (f(ax) * f(cy) - f(ay) * f(cx)) as f32;
+            w = (f(bx) * f(ay) - f(by) * f(ax)) as f32;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return (None, tie);
+        }
+        let det = u + v + w;
+        let t = s.z * (u * a[kz] + v * b[kz] + w * c[kz]) * (1.0 / det);
+        ((det != 0.0 && t > 0.0).then(|| [t, v * (1.0 / det), w * (1.0 / det)].map(f32::to_bits)), tie)
+    }
+
+    /// Compares both tests with [`redo_every_tie`] on four triangles and one ray; adds
+    /// the lanes that had a tie to `tied` (misses, hits).
+    fn same_as_redoing_every_tie(tris: &[Triangle], ray: &Ray, tied: &mut [usize; 2]) {
+        let (pre, hits4) = (RayPre::new(ray), Triangle4::pack(tris).intersect(&RayPre4::new(ray), 0.0));
+        for (lane, tri) in tris.iter().enumerate() {
+            let (before, tie) = redo_every_tie(tri, ray);
+            let wide = (hits4.below(f32::INFINITY) & (1 << lane) != 0)
+                .then(|| hits4.lane(lane))
+                .map(|h| [h.t, h.b1, h.b2].map(f32::to_bits));
+            let scalar = tri.intersect(ray, &pre, 0.0, f32::INFINITY).map(|h| [h.t, h.b1, h.b2].map(f32::to_bits));
+            assert_eq!((wide, scalar), (before, before), "lane {lane}: {tri:?} {ray:?}");
+            tied[usize::from(before.is_some())] += usize::from(tie);
+        }
+    }
+
+    #[test]
+    fn ties_outside_the_triangle_miss_as_when_every_tie_was_redone() {
+        let mut tied = [0; 2];
+        // Corners and ray origins on a coarse lattice, rays along the axes and the
+        // diagonals: many rays run exactly through an edge's line, inside the edge or
+        // beyond its ends, so edge functions of zero meet every sign of the others.
+        let mut s = 11u64;
+        let mut lattice = |scale: f32| (next(&mut s) * 4.0).round() * scale;
+        let dirs = [Vec3A::Z, -Vec3A::X, Vec3A::Y, Vec3A::new(1.0, 1.0, -1.0), Vec3A::new(-1.0, 0.0, 1.0)];
+        for round in 0..3000 {
+            let scale = [1.0, 0.5, 1e-3][round % 3];
+            let mut corner = || Vec3A::new(lattice(scale), lattice(scale), lattice(scale));
+            let tris: Vec<Triangle> = (0..4).map(|_| Triangle { v: [corner(), corner(), corner()] }).collect();
+            let origin = Vec3A::new(lattice(scale), lattice(scale), lattice(scale)) - dirs[round % 5] * 8.0 * scale;
+            same_as_redoing_every_tie(&tris, &Ray::new(origin, dirs[round % 5]), &mut tied);
+        }
+        // Rays through a point of an edge rounded to f32, which the f32 edge function
+        // often finds exactly on it (zero) where f64 finds it beside (a sign): the redo
+        // turns such lanes into misses.
+        let mut s = 5u64;
+        for _ in 0..20000 {
+            let tris: Vec<Triangle> =
+                (0..4).map(|_| Triangle { v: [point(&mut s), point(&mut s), point(&mut s)] }).collect();
+            let dir = point(&mut s).normalize_or(Vec3A::Z);
+            let [a, b, _] = tris[0].v;
+            same_as_redoing_every_tie(&tris, &Ray::new(a + (b - a) * next(&mut s).abs() - dir * 3.0, dir), &mut tied);
+        }
+        // The inputs must make the cases this test is for.
+        let [tied_misses, tied_hits] = tied;
+        eprintln!("lanes with a tie: {tied_misses} missed, {tied_hits} hit");
+        assert!(tied_misses > 500 && tied_hits > 100, "{tied_misses} tied misses, {tied_hits} tied hits");
     }
 
     #[test]
