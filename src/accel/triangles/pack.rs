@@ -52,13 +52,21 @@ fn prefetch(triangles: &[Triangle], ids: &[u32]) {
     let _ = (triangles, ids);
 }
 
-/// The block of triangles `ids` (at most four; missing lanes never hit).
+/// The block of triangles `ids` (at most four). Missing lanes repeat the first
+/// triangle rather than holding NaN corners: a NaN lane never counts as missed, so every
+/// block of a leaf that does not fill it went on to the distance and its division,
+/// whereas a copy misses when its original does. A copy never wins: it hits where its
+/// original does, at the same distance, after it in the block, and its slot's input
+/// index (`u32::MAX`) loses every tie.
 fn pack(triangles: &[Triangle], ids: &[u32]) -> Triangle4 {
     let mut lanes = [Triangle { v: [glam::Vec3A::NAN; 3] }; 4];
     for (lane, &id) in ids.iter().take(4).enumerate() {
         lanes[lane] = triangles[id as usize];
     }
-    Triangle4::pack(&lanes[..ids.len().min(4)])
+    for lane in ids.len().clamp(1, 4)..4 {
+        lanes[lane] = lanes[0];
+    }
+    Triangle4::pack(&lanes)
 }
 
 #[cfg(test)]
