@@ -61,7 +61,7 @@ fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
         blocked += occluded as usize;
         // A shorter interval: occluded exactly when the nearest hit is inside it.
         let t_max = expected.map_or(1.0, |e| e.0 * 0.999);
-        let expect_short = brute_force(triangles, ray).is_some_and(|e| e.0 < t_max);
+        let expect_short = expected.is_some_and(|e| e.0 < t_max);
         assert_eq!(set.occluded(ray, 0.0, t_max), expect_short, "{name}: ray {i}: short occlusion");
     }
     assert!(hits > rays / 10 && blocked == hits, "{name}: only {hits} hits of {}", all.len());
