@@ -74,7 +74,7 @@ def main():
             one = every_nth_ray(ray_files[0], 1, scratch)
             cases = [(kind, path, occluded) for kind, path in zip(("primary", "random"), ray_files)
                      for occluded in (False, True)]
-            cut = {path: every_nth_ray(path, args.rays, scratch) for _, path, _ in cases}
+            cut = {path: every_nth_ray(path, args.rays, scratch) for path in ray_files}
             jobs = {}
             for b, binary in enumerate(binaries):
                 jobs[(b, "build")] = pool.submit(instructions, binary, mesh, one, False, scratch, f"{mesh_name}-{b}-build")
