@@ -208,7 +208,8 @@ pub(super) fn build(mut boxes: Vec<Aabb>, costs: &Costs) -> (Option<Tree>, Vec<u
 }
 
 /// The tree over `items` (whose extent is `extent`), stored from `offset` on. Each
-/// split's partition measures both sides' extents, so no node scans its items twice.
+/// split's partition measures both sides' centroid boxes and its bins give their boxes,
+/// so no node scans its items twice.
 /// `bins` is scratch for the binning, handed down to the subtrees built on this thread.
 fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, extent: Extent, bins: &mut Bins) -> Tree {
     let Extent { bounds, centroids } = extent;
@@ -280,8 +281,14 @@ fn sah_split(
     if split_cost >= costs.leaf(n) && n <= costs.max_leaf {
         return None;
     }
-    let (mid, left, right) = partition(items, |item| binner.below(item, split_bin) & (1 << axis) != 0);
-    (mid > 0 && mid < n).then_some((mid, left, right))
+    let (mid, left_centroids, right_centroids) =
+        partition(items, |item| binner.below(item, split_bin) & (1 << axis) != 0);
+    let (left_bounds, right_bounds) = bins.side_bounds(axis, split_bin, count);
+    (mid > 0 && mid < n).then_some((
+        mid,
+        Extent { bounds: left_bounds, centroids: left_centroids },
+        Extent { bounds: right_bounds, centroids: right_centroids },
+    ))
 }
 
 mod bins;

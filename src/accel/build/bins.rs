@@ -35,6 +35,17 @@ impl Bins {
         }
     }
 
+    /// The boxes of the items in bins `..split` and `split..count` of `axis`: the
+    /// unions of the bins' boxes, which are the unions of their items' boxes, so the
+    /// same bits as measuring the items (min and max are exact), without a union per
+    /// item in the partition.
+    pub(super) fn side_bounds(&self, axis: usize, split: usize, count: usize) -> (Aabb, Aabb) {
+        let bounds = &self.bounds[axis % 3];
+        let (below, above) = bounds[..count.min(BINS)].split_at(split.min(count).min(BINS));
+        let union = |side: &[Aabb]| side.iter().fold(Aabb::EMPTY, |acc, b| acc.union(*b));
+        (union(below), union(above))
+    }
+
     /// Empties the first `count` bins of each axis, all a node of that many bins uses:
     /// a whole `Bins::EMPTY` (3.4 kB) copied per node cost 2 % of a build.
     #[inline]

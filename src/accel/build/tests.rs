@@ -71,3 +71,53 @@ fn a_leaf_costs_its_tests_at_every_width() {
         }
     }
 }
+
+/// The range of the build order under `tree`; asserts on the way that every node's box
+/// is, bit for bit, the union of its items' boxes (inner nodes take theirs from the
+/// bins, not from their items).
+fn check_boxes(tree: &Tree, boxes: &[Aabb], order: &[u32]) -> (u32, u32) {
+    let (first, end) = match tree {
+        Tree::Leaf { first, count, .. } => (*first, first + count),
+        Tree::Inner { children, .. } => {
+            let (first, mid) = check_boxes(&children[0], boxes, order);
+            let (right_first, end) = check_boxes(&children[1], boxes, order);
+            assert_eq!(mid, right_first, "children must be adjacent ranges");
+            (first, end)
+        }
+    };
+    let union = order[first as usize..end as usize].iter().fold(Aabb::EMPTY, |acc, &i| acc.union(boxes[i as usize]));
+    let bits = |b: &Aabb| [b.min, b.max].map(|v| v.to_array().map(f32::to_bits));
+    assert_eq!(bits(tree.bounds()), bits(&union), "items {first}..{end}");
+    (first, end)
+}
+
+#[test]
+fn every_node_box_is_the_union_of_its_items_boxes() {
+    let mut state = 99u32;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    };
+    // A grid in order (the branching partition) and a soup (the branch-free one), large
+    // enough for parallel binning at the root; sizes and offsets vary per box so that
+    // the bins' unions are not the items' centres' unions.
+    let grid: Vec<Aabb> = (0..70_000)
+        .map(|i| {
+            let c = Vec3A::new((i % 41) as f32, (i / 41 % 41) as f32, (i / 1681) as f32 * 0.7);
+            Aabb { min: c - Vec3A::new(next(), next() * 2.0, next() * 0.1), max: c + Vec3A::splat(next()) }
+        })
+        .collect();
+    let soup: Vec<Aabb> = (0..70_000)
+        .map(|_| {
+            let c = Vec3A::new(next(), next(), next()) * 100.0;
+            Aabb { min: c - Vec3A::new(next(), next(), next()) * 3.0, max: c + Vec3A::new(next(), next(), next()) }
+        })
+        .collect();
+    for (name, boxes) in [("grid", grid), ("soup", soup)] {
+        let (tree, order) = build(boxes.clone(), &COSTS);
+        let tree = tree.unwrap();
+        assert_eq!(check_boxes(&tree, &boxes, &order), (0, boxes.len() as u32), "{name}");
+    }
+}
