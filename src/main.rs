@@ -2,6 +2,10 @@
 
 use std::process::ExitCode;
 
+/// mimalloc rather than the system allocator: see its entry in `Cargo.toml`.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     match raytracer::cli::parse(std::env::args_os().collect()) {
         Ok(invocation) => raytracer::app::run(invocation),
