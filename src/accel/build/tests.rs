@@ -100,9 +100,10 @@ fn every_node_box_is_the_union_of_its_items_boxes() {
         state ^= state << 5;
         state as f32 / u32::MAX as f32
     };
-    // A grid in order (the branching partition) and a soup (the branch-free one), large
-    // enough for parallel binning at the root; sizes and offsets vary per box so that
-    // the bins' unions are not the items' centres' unions.
+    // A grid in order (its nodes take both partition loops: a third of its items go
+    // through the branching one) and a soup (nearly all through the branch-free one),
+    // large enough for parallel binning at the root; the boxes' sizes and offsets vary,
+    // so a node's box is not its centres'.
     let grid: Vec<Aabb> = (0..70_000)
         .map(|i| {
             let c = Vec3A::new((i % 41) as f32, (i / 41 % 41) as f32, (i / 1681) as f32 * 0.7);
