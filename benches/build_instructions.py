@@ -19,27 +19,15 @@ per 1M mesh and binary. Never run by CI.
 
 import argparse
 import concurrent.futures
-import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
 
+from ray_instructions import instructions
 from scale import prepare
 
-SUMMARY = re.compile(r"^summary:\s+(\d+)", re.M)
 BUILD = "raytracer::accel::triangles::Triangles::new"
-
-
-def build_instructions(binary, mesh, rays, out):
-    """(instructions inside the build, hits) of `bench rays` on `rays` under callgrind."""
-    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={BUILD}", binary,
-           "bench", "rays", "--mesh", mesh, "--rays", rays, "--threads", "1", "--passes", "1", "--json"]
-    run = subprocess.run(cmd, check=True, capture_output=True, text=True)
-    hits = [json.loads(line)["hits"] for line in run.stdout.splitlines() if line.startswith("{")]
-    with open(out) as f:
-        return int(SUMMARY.search(f.read()).group(1)), hits
 
 
 def main():
@@ -58,10 +46,10 @@ def main():
             if not os.path.exists(rays):
                 subprocess.run([args.binaries[0], "bench", "make-rays", "--mesh", mesh, "--kind", "random", "--n",
                                 "1000", "-o", rays], check=True, capture_output=True)
-            runs = [pool.submit(build_instructions, b, mesh, rays, os.path.join(scratch, f"{i}.callgrind"))
+            runs = [pool.submit(instructions, b, mesh, rays, False, scratch, f"{name}-{i}", collect=BUILD)
                     for i, b in enumerate(args.binaries)]
             counts, hits = zip(*(run.result() for run in runs))
-            if len(set(map(tuple, hits))) != 1:
+            if len(set(hits)) != 1:
                 sys.exit(f"{name}: the binaries found different hits: {hits}")
             cells = [f"{c / 1e9:.3f} G" for c in counts] + [f"{c / counts[0]:.3f}" for c in counts[1:]]
             print(f"| {name} | " + " | ".join(cells) + " |")

@@ -32,10 +32,12 @@ from scale import prepare
 SUMMARY = re.compile(r"^summary:\s+(\d+)", re.M)
 
 
-def instructions(binary, mesh, rays, occluded, scratch, label):
-    """(instructions, hits) of `bench rays` on one ray file under callgrind."""
+def instructions(binary, mesh, rays, occluded, scratch, label, collect=None):
+    """(instructions, hits) of `bench rays` on one ray file under callgrind; with
+    `collect` (a function's name), only the instructions inside that function."""
     out = os.path.join(scratch, label + ".callgrind")
-    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", binary, "bench", "rays",
+    only = [f"--toggle-collect={collect}"] if collect else []
+    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *only, binary, "bench", "rays",
            "--mesh", mesh, "--rays", rays, "--threads", "1", "--passes", "1", "--json"]
     run = subprocess.run(cmd + (["--occluded"] if occluded else []), check=True, capture_output=True, text=True)
     hits = [json.loads(line)["hits"] for line in run.stdout.splitlines() if line.startswith("{")]

@@ -283,12 +283,14 @@ fn sah_split(
     }
     let (mid, left_centroids, right_centroids) =
         partition(items, |item| binner.below(item, split_bin) & (1 << axis) != 0);
-    let (left_bounds, right_bounds) = bins.side_bounds(axis, split_bin, count);
-    (mid > 0 && mid < n).then_some((
-        mid,
-        Extent { bounds: left_bounds, centroids: left_centroids },
-        Extent { bounds: right_bounds, centroids: right_centroids },
-    ))
+    (mid > 0 && mid < n).then(|| {
+        let (left_bounds, right_bounds) = bins.side_bounds(axis, split_bin, count);
+        (
+            mid,
+            Extent { bounds: left_bounds, centroids: left_centroids },
+            Extent { bounds: right_bounds, centroids: right_centroids },
+        )
+    })
 }
 
 mod bins;

@@ -97,13 +97,7 @@ mod tests {
 
     #[test]
     fn both_partition_loops_give_the_same_order_and_centroid_boxes() {
-        let mut state = 7u32;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32
-        };
+        let mut next = super::super::tests::uniform(7);
         for n in [0, 1, 2, 7, 300, 2000] {
             let boxes: Vec<Aabb> = (0..n)
                 .map(|_| {

@@ -91,15 +91,21 @@ fn check_boxes(tree: &Tree, boxes: &[Aabb], order: &[u32]) -> (u32, u32) {
     (first, end)
 }
 
-#[test]
-fn every_node_box_is_the_union_of_its_items_boxes() {
-    let mut state = 99u32;
-    let mut next = move || {
+/// Numbers in `0..=1` from a xorshift generator seeded with `seed` (no dependency, the
+/// same sequence everywhere).
+pub(super) fn uniform(seed: u32) -> impl FnMut() -> f32 {
+    let mut state = seed;
+    move || {
         state ^= state << 13;
         state ^= state >> 17;
         state ^= state << 5;
         state as f32 / u32::MAX as f32
-    };
+    }
+}
+
+#[test]
+fn every_node_box_is_the_union_of_its_items_boxes() {
+    let mut next = uniform(99);
     // A grid in order (its nodes take both partition loops: a third of its items go
     // through the branching one) and a soup (nearly all through the branch-free one),
     // large enough for parallel binning at the root; the boxes' sizes and offsets vary,
