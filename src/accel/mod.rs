@@ -17,4 +17,4 @@ mod triangles;
 pub use bvh4::{BoxRay, Bvh4, BvhStats, TooLarge};
 pub use packet::PACKET;
 pub use shapes::{Shape, Shapes};
-pub use triangles::{TriangleSlotHit, Triangles};
+pub use triangles::{CACHED_MAX_TRIANGLES, TriangleSlotHit, Triangles};

@@ -21,6 +21,21 @@ const LINEAR_MAX_BLOCKS: usize = 2;
 /// SAH prices for triangle leaves: one 4-wide node test against one 4-wide triangle test.
 const COSTS: Costs = Costs { width: 4, traversal: 1.0, max_leaf: 8 };
 
+/// The prices for meshes of at most [`CACHED_MAX_TRIANGLES`]: a node visit at 0.7 of a
+/// block test, so leaves split more. Such a tree (blocks of 144 bytes, a node per ~3
+/// blocks of 128) fits in a core's 1 MiB L2, where a node visit is its ~25 operations
+/// against a block's ~40; on big meshes nearly every node visit misses the cache, and
+/// the same price made the 1M soup's and slivers' rays 9–19 % slower (README, *Big
+/// meshes*). Measured by instructions (one thread, `benches/instructions.py`,
+/// `ray_instructions.py`): the 800 × 800 gem −5.5 %, the bunny_1k scene −2.7 %, the
+/// seed's 27 renders −0.8 %, 4 096-triangle soups and height fields −0.3 … −4.3 % a ray.
+/// The images do not depend on the tree.
+const CACHED_COSTS: Costs = Costs { traversal: 0.7, ..COSTS };
+
+/// The largest mesh whose tree is built with the prices of a cache-resident tree (a
+/// node visit at 0.7 of a block test rather than 1).
+pub const CACHED_MAX_TRIANGLES: usize = 16 * 1024;
+
 /// The nearest triangle hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleSlotHit {
@@ -50,7 +65,8 @@ impl Triangles {
             return Ok(Triangles { blocks: pack_blocks(triangles, &sources), sources, bvh: None });
         }
         let bounds: Vec<Aabb> = triangles.par_iter().map(Triangle::bounds).collect();
-        let plan = Bvh4::plan(bounds, &COSTS)?;
+        let costs = if triangles.len() <= CACHED_MAX_TRIANGLES { &CACHED_COSTS } else { &COSTS };
+        let plan = Bvh4::plan(bounds, costs)?;
         let mut sources = vec![u32::MAX; plan.items() * 4];
         let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
             for (block, chunk) in lanes.chunks_exact_mut(4).zip(ids.chunks(4)) {

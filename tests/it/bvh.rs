@@ -5,7 +5,7 @@
 
 use crate::harness::*;
 use glam::Vec3A;
-use raytracer::accel::Triangles;
+use raytracer::accel::{CACHED_MAX_TRIANGLES, Triangles};
 use raytracer::commands::bench::mesh::{self, MeshKind};
 use raytracer::commands::bench::{make, trace};
 use raytracer::geometry::{Ray, RayPre, Triangle};
@@ -78,19 +78,24 @@ fn bvh_matches_brute_force_on_bunny_5k() {
 }
 
 /// The benchmark's generated shapes (small versions): soup and slivers stress the
-/// build differently from a closed surface.
+/// build differently from a closed surface. At two sizes, either side of
+/// [`CACHED_MAX_TRIANGLES`], so both SAH prices' trees are checked.
 #[test]
 fn bvh_matches_brute_force_on_generated_meshes() {
     let bunny = trace::load_triangles(&repo("scenes/course/bunny_200.obj")).unwrap();
-    for kind in [MeshKind::Heightfield, MeshKind::Subdivided, MeshKind::Soup, MeshKind::Thin] {
-        let mesh = mesh::generate(kind, 12_000, 2, Some(&bunny)).unwrap();
-        let triangles: Vec<Triangle> = mesh
-            .triangles
-            .iter()
-            .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
-            .filter(|t| t.normal().length_squared() > 0.0)
-            .collect();
-        check_triangles(&format!("{kind:?}"), &triangles, 400);
+    for size in [12_000, CACHED_MAX_TRIANGLES + 4000] {
+        for kind in [MeshKind::Heightfield, MeshKind::Subdivided, MeshKind::Soup, MeshKind::Thin] {
+            let mesh = mesh::generate(kind, size, 2, Some(&bunny)).unwrap();
+            let triangles: Vec<Triangle> = mesh
+                .triangles
+                .iter()
+                .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
+                .filter(|t| t.normal().length_squared() > 0.0)
+                .collect();
+            let cached = triangles.len() <= CACHED_MAX_TRIANGLES;
+            assert_eq!(cached, size < CACHED_MAX_TRIANGLES, "{kind:?}: {} triangles", triangles.len());
+            check_triangles(&format!("{kind:?} {}", triangles.len()), &triangles, 400);
+        }
     }
 }
 
