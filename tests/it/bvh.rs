@@ -92,8 +92,8 @@ fn bvh_matches_brute_force_on_generated_meshes() {
                 .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
                 .filter(|t| t.normal().length_squared() > 0.0)
                 .collect();
-            let cached = triangles.len() <= CACHED_MAX_TRIANGLES;
-            assert_eq!(cached, size < CACHED_MAX_TRIANGLES, "{kind:?}: {} triangles", triangles.len());
+            let priced_as_cached = triangles.len() <= CACHED_MAX_TRIANGLES;
+            assert_eq!(priced_as_cached, size < CACHED_MAX_TRIANGLES, "{kind:?}: {} triangles", triangles.len());
             check_triangles(&format!("{kind:?} {}", triangles.len()), &triangles, 400);
         }
     }
