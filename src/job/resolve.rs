@@ -6,6 +6,7 @@
 use super::paths::{self, Claims, Inputs, tidy};
 use super::raw::{RawJob, Setting};
 use super::tables::{AdaptiveSpec, NormalsStyle, PassList, PreviewSpec};
+use super::value::Choice as _;
 use super::{Job, Preview};
 use crate::aov::{Aov, PassSet};
 use crate::error::{Error, Origin, Problem, nearest};
@@ -187,7 +188,7 @@ fn resolve_named(
     let (exr, ldr) = outputs.images(entry)?;
     let tonemap = get(&raw.tonemap).unwrap_or_default();
     let previews = outputs.previews(exr.as_ref().or(ldr.first()), PreviewMapping::Tonemap(tonemap), &settings)?;
-    let exr_table = get(&raw.exr).unwrap_or_default();
+    let exr_settings = exr_settings(raw, entry)?;
     let exr_passes = exr_passes(raw, entry, &settings)?;
     let job = Job {
         name,
@@ -199,11 +200,7 @@ fn resolve_named(
         transparent_background: get(&raw.transparent_background).unwrap_or(false),
         exr_passes,
         exr,
-        exr_settings: ExrSettings {
-            float: exr_table.float.unwrap_or(false),
-            multipart: exr_table.multipart.unwrap_or(false),
-            compression: exr_table.compression.unwrap_or(ExrCompression::Zip),
-        },
+        exr_settings,
         ldr,
         tonemap,
         previews,
@@ -212,6 +209,29 @@ fn resolve_named(
     job.check_size().map_err(|problem| Error::setting(origin_of(&raw.size, entry), problem))?;
     check_outputs(&job, raw, entry, place, claims)?;
     Ok(job)
+}
+
+/// The `exr` table's storage settings; a `zip_level` with a compression that is not
+/// zlib is refused rather than ignored.
+fn exr_settings(raw: &RawJob, entry: &Origin) -> Result<ExrSettings, Error> {
+    let table = get(&raw.exr).unwrap_or_default();
+    let compression = table.compression.unwrap_or(ExrCompression::Zip);
+    if let Some(level) = table.zip_level
+        && !matches!(compression, ExrCompression::Zip | ExrCompression::Zips)
+    {
+        let text = format!(
+            "exr: zip_level {} applies to compression \"zip\" and \"zips\", not \"{}\"",
+            level.get(),
+            compression.choice_name()
+        );
+        return Err(Error::setting(origin_of(&raw.exr, entry), Problem::Malformed(text)));
+    }
+    Ok(ExrSettings {
+        float: table.float.unwrap_or(false),
+        multipart: table.multipart.unwrap_or(false),
+        compression,
+        zip_level: table.zip_level.unwrap_or_default(),
+    })
 }
 
 /// Refuses an output that is the job's scene or its job file, or one that another

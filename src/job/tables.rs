@@ -4,7 +4,7 @@
 //!
 //! ```toml
 //! passes = ["beauty", "N", "Z"]         # or "all"
-//! exr = { path = "{name}.exr", float = true, compression = "zip", multipart = false }
+//! exr = { path = "{name}.exr", float = true, compression = "zip", zip_level = 2, multipart = false }
 //! passes_ldr = ["N", { pass = "Z", path = "{name}.depth.tga" }]
 //! depth = { near = 10, far = 25 }
 //! filter = { kind = "gaussian", sigma = 0.5 }
@@ -20,7 +20,7 @@ use super::value::{Choice, Cx, FromToml, Node, array, choice, finite, from_toml_
 use crate::aov::Aov;
 use crate::error::{Error, Origin, Problem, nearest};
 use crate::filter::{Filter, FilterKind};
-use crate::output::ExrCompression;
+use crate::output::{ExrCompression, ZipLevel};
 use crate::sampler::SamplerKind;
 use crate::settings::{Adaptive, SpecularModel, Target, WeightNorm};
 use imgtool::tonemap::{Operator, Quantise, Tonemap, Transfer};
@@ -134,6 +134,8 @@ pub struct RawExr {
     pub multipart: Option<bool>,
     /// Lossless compression.
     pub compression: Option<ExrCompression>,
+    /// zlib's level for ZIP and ZIPS.
+    pub zip_level: Option<ZipLevel>,
 }
 
 impl RawExr {
@@ -144,6 +146,7 @@ impl RawExr {
             float: self.float.or(base.float),
             multipart: self.multipart.or(base.multipart),
             compression: self.compression.or(base.compression),
+            zip_level: self.zip_level.or(base.zip_level),
         }
     }
 }
@@ -154,11 +157,12 @@ impl FromToml for RawExr {
             return Ok(RawExr { path: Some(path.to_string()), ..RawExr::default() });
         }
         let mut exr = RawExr::default();
-        table(node, cx, &["path", "float", "multipart", "compression"], |key, value, cx| {
+        table(node, cx, &["path", "float", "multipart", "compression", "zip_level"], |key, value, cx| {
             match key {
                 "path" => exr.path = Some(String::from_toml(value, cx)?),
                 "float" => exr.float = Some(bool::from_toml(value, cx)?),
                 "multipart" => exr.multipart = Some(bool::from_toml(value, cx)?),
+                "zip_level" => exr.zip_level = Some(zip_level(value, cx)?),
                 _ => exr.compression = Some(choice(value, cx)?),
             }
             Ok(())
@@ -166,6 +170,16 @@ impl FromToml for RawExr {
         Ok(exr)
     }
     const BARE_WORD: bool = true;
+}
+
+/// `exr.zip_level`: a whole number in [`ZipLevel::RANGE`].
+fn zip_level(node: &Node<'_>, cx: &Cx<'_>) -> Result<ZipLevel, Error> {
+    let level = integer(node, cx)?;
+    u8::try_from(level).ok().and_then(ZipLevel::new).ok_or_else(|| {
+        let (low, high) = (ZipLevel::RANGE.start(), ZipLevel::RANGE.end());
+        let rule = format!("is not a zlib level ({low} fastest to {high} smallest)");
+        cx.error(node, Problem::OutOfRange { key: cx.key.clone(), value: level.to_string(), rule })
+    })
 }
 
 /// One entry of `passes_ldr`: a pass, and optionally the file it goes to.

@@ -7,7 +7,7 @@
 use crate::aov::PassSet;
 use crate::error::{Error, Result};
 use crate::film::Film;
-pub use imgtool::{ExrCompression, ExrValue};
+pub use imgtool::{ExrCompression, ExrValue, ZipLevel};
 use imgtool::{ExrOptions, ExrSample, ExrStream, StreamChannel};
 use std::path::{Path, PathBuf};
 
@@ -21,11 +21,13 @@ pub struct ExrSettings {
     pub multipart: bool,
     /// Lossless compression.
     pub compression: ExrCompression,
+    /// zlib's level for ZIP and ZIPS (time against size; the pixels are the same).
+    pub zip_level: ZipLevel,
 }
 
 impl Default for ExrSettings {
     fn default() -> Self {
-        ExrSettings { float: false, multipart: false, compression: ExrCompression::Zip }
+        ExrSettings { float: false, multipart: false, compression: ExrCompression::Zip, zip_level: ZipLevel::DEFAULT }
     }
 }
 
@@ -77,6 +79,7 @@ impl ExrWriter {
             multi_part: settings.multipart,
             attributes: attributes.into_iter().map(|(k, v)| (k, v.into())).collect(),
             compression: settings.compression,
+            zip_level: settings.zip_level,
         };
         let stream = ExrStream::create(path, width as usize, height as usize, channels, components, &options)
             .map_err(|e| Error::output(path, e))?;

@@ -8,5 +8,5 @@ mod ldr;
 mod positions;
 pub mod stream;
 
-pub use exr::{ExrCompression, ExrSettings, ExrValue, ExrWriter, write_exr};
+pub use exr::{ExrCompression, ExrSettings, ExrValue, ExrWriter, ZipLevel, write_exr};
 pub use ldr::{LdrFormat, LdrWriter, PreviewMapping, write_ldr, write_preview};

@@ -20,10 +20,15 @@ pub fn tool(program: &str, args: &[&str]) -> Option<std::process::Output> {
 }
 
 fn render_gem(dir: &Path, passes: &str, float: bool) -> std::path::PathBuf {
+    render_gem_with(dir, passes, &format!("float = {float}"))
+}
+
+/// The gem with `exr` table keys `exr_keys` (besides its path).
+fn render_gem_with(dir: &Path, passes: &str, exr_keys: &str) -> std::path::PathBuf {
     let scene = repo("scenes/course/scene4_14_faceted_gem.txt");
     let text = format!(
         "[[job]]\nname = \"gem\"\nscene = {:?}\nsize = [64, 48]\nshadows = true\nbounces = 3\nshade_back = true\n\
-         passes = {passes}\nexr = {{ path = \"{{name}}.exr\", float = {float} }}\n",
+         passes = {passes}\nexr = {{ path = \"{{name}}.exr\", {exr_keys} }}\n",
         scene.to_str().unwrap()
     );
     std::fs::write(dir.join("gem.toml"), text).unwrap();
@@ -93,32 +98,47 @@ fn exrheader_and_oiiotool_list_exactly_our_channels() {
 
 #[test]
 fn python_openexr_reads_our_values_bit_for_bit() {
-    let dir = scratch();
-    let exr = render_gem(dir.path(), "\"all\"", true);
-    let dump = dir.path().join("dump");
+    // Every channel in float, and the default float/half layout at zlib's fastest and
+    // smallest levels.
+    for exr_keys in ["float = true", "zip_level = 1", "zip_level = 9"] {
+        let dir = scratch();
+        let exr = render_gem_with(dir.path(), "\"all\"", exr_keys);
+        if !python_reads_the_same_values(dir.path(), &exr, exr_keys) {
+            return;
+        }
+    }
+}
+
+/// True if Python's OpenEXR read every channel of `exr` with our values, bit for bit;
+/// false if it is not installed (outside CI).
+fn python_reads_the_same_values(dir: &Path, exr: &Path, what: &str) -> bool {
+    let dump = dir.join("dump");
     std::fs::create_dir(&dump).unwrap();
     let script = "import sys, OpenEXR\n\
         f = OpenEXR.File(sys.argv[1], separate_channels=True)\n\
         for name, ch in f.channels().items():\n\
         \x20   open(sys.argv[2] + '/' + name, 'wb').write(ch.pixels.astype('<f4').tobytes())\n";
-    let Some(out) = tool("python3", &["-c", script, exr.to_str().unwrap(), dump.to_str().unwrap()]) else { return };
+    let Some(out) = tool("python3", &["-c", script, exr.to_str().unwrap(), dump.to_str().unwrap()]) else {
+        return false;
+    };
     let stderr = String::from_utf8_lossy(&out.stderr);
     if !out.status.success() && stderr.contains("No module named") {
         assert!(std::env::var("CI").as_deref() != Ok("true"), "Python OpenEXR is required in CI: {stderr}");
         println!("SKIPPED: Python OpenEXR not installed");
-        return;
+        return false;
     }
-    assert!(out.status.success(), "python failed: {stderr}");
-    let ours = load(&exr);
-    assert_eq!(std::fs::read_dir(&dump).unwrap().count(), ours.channels.len());
+    assert!(out.status.success(), "python failed ({what}): {stderr}");
+    let ours = load(exr);
+    assert_eq!(std::fs::read_dir(&dump).unwrap().count(), ours.channels.len(), "{what}");
     for channel in &ours.channels {
         let bytes = std::fs::read(dump.join(&channel.name)).unwrap();
         let theirs: Vec<f32> = bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-        assert_eq!(theirs.len(), channel.data.len(), "{}", channel.name);
+        assert_eq!(theirs.len(), channel.data.len(), "{what}: {}", channel.name);
         let same = theirs.iter().zip(&channel.data).all(|(a, b)| a.to_bits() == b.to_bits());
-        assert!(same, "{}: Python reads other values", channel.name);
+        assert!(same, "{what}: {}: Python reads other values", channel.name);
     }
-    println!("Python OpenEXR read {} channels equal to ours", ours.channels.len());
+    println!("Python OpenEXR read {} channels equal to ours ({what})", ours.channels.len());
+    true
 }
 
 #[test]

@@ -177,6 +177,37 @@ fn exr_table_sets_compression_and_float() {
     assert!(image.channels.iter().all(|c| c.sample_type.to_string() == "float"));
 }
 
+/// `exr.zip_level` trades time for size only: every level's file holds the same
+/// pixels, the default's bytes are level 2's, and a higher level is smaller.
+#[test]
+fn exr_zip_level_changes_the_size_but_not_the_pixels() {
+    let dir = scratch();
+    // The same job (its name is in the header) into a folder per level.
+    let file = |label: &str| dir.path().join(label).join("g.exr");
+    for (label, level) in
+        [("default", ""), ("l1", ", zip_level = 1"), ("l2", ", zip_level = 2"), ("l9", ", zip_level = 9")]
+    {
+        let body = format!("[[job]]\nname = \"g\"\npasses = \"all\"\nexr = {{ path = \"{{name}}.exr\"{level} }}\n");
+        let jobs = write_job(dir.path(), &body);
+        raytracer_ok(dir.path(), &["render", &jobs, "--out-dir", label]);
+    }
+    let bytes = |label: &str| std::fs::read(file(label)).unwrap();
+    assert!(bytes("default") == bytes("l2"), "the default is not level 2's bytes");
+    let (l1, l2, l9) = (bytes("l1").len(), bytes("l2").len(), bytes("l9").len());
+    println!("40 x 30, every pass: level 1 {l1} bytes, 2 {l2}, 9 {l9}");
+    assert!(l9 < l2 && l2 < l1, "sizes at levels 1 / 2 / 9: {l1} / {l2} / {l9}");
+    let default = load(&file("default"));
+    for label in ["l1", "l9"] {
+        let image = load(&file(label));
+        assert_eq!(image.channels.len(), default.channels.len(), "{label}");
+        for (a, b) in image.channels.iter().zip(&default.channels) {
+            assert_eq!(a.name, b.name, "{label}");
+            let same = a.data.iter().zip(&b.data).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "{label}: {} differs from the default's", a.name);
+        }
+    }
+}
+
 #[test]
 fn an_ldr_name_without_tga_or_png_is_refused_before_rendering() {
     let dir = scratch();

@@ -72,6 +72,7 @@ mod tests {
             multi_part: true,
             attributes: vec![("imgtool/test".into(), "yes".into()), ("software".into(), "raytracer 0.1".into())],
             compression: ExrCompression::Zip,
+            zip_level: crate::ZipLevel::new(6).unwrap(),
         };
         write_exr(&path, &layered(), &options).unwrap();
         let back = crate::load(&path).unwrap();

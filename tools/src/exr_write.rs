@@ -16,6 +16,7 @@ use exr::prelude::{Compression, IntegerBounds, LineOrder, Vec2, f16};
 use half::slice::HalfFloatSliceExt as _;
 
 use crate::exr_header::{ExrValue, HeaderBytes, check_name};
+use crate::exr_zip::ZipLevel;
 use crate::image::{Image, SampleType};
 
 /// How `write_exr` stores an image.
@@ -33,6 +34,8 @@ pub struct ExrOptions {
     pub attributes: Vec<(String, ExrValue)>,
     /// Lossless compression (default ZIP in 16-scanline blocks).
     pub compression: ExrCompression,
+    /// The zlib level of ZIP and ZIPS blocks (ignored by the other compressions).
+    pub zip_level: ZipLevel,
 }
 
 /// The lossless compressions we write; never DWAA/DWAB or B44, which are lossy and
@@ -144,6 +147,7 @@ pub(crate) struct Layout {
     pub height: usize,
     pub parts: Vec<Part>,
     pub compression: ExrCompression,
+    zip_level: ZipLevel,
     attributes: Vec<(String, ExrValue)>,
 }
 
@@ -205,7 +209,7 @@ impl Layout {
         if !attributes.iter().any(|(k, _)| k == "software") {
             attributes.insert(0, ("software".to_string(), ExrValue::from("imgtool")));
         }
-        Ok(Self { width, height, parts, compression: options.compression, attributes })
+        Ok(Self { width, height, parts, compression: options.compression, zip_level: options.zip_level, attributes })
     }
 
     /// Blocks per part.
@@ -302,7 +306,9 @@ impl Layout {
     pub fn compress(&self, header: &Header, b: usize, raw: Vec<u8>) -> Result<Vec<u8>, String> {
         match self.compression {
             ExrCompression::None => Ok(raw),
-            ExrCompression::Zip | ExrCompression::Zips => Ok(crate::exr_zip::compress(&raw).unwrap_or(raw)),
+            ExrCompression::Zip | ExrCompression::Zips => {
+                Ok(crate::exr_zip::compress(&raw, self.zip_level).unwrap_or(raw))
+            }
             ExrCompression::Rle | ExrCompression::Piz => {
                 let (y0, y1) = self.block_lines(b);
                 let bounds = IntegerBounds::new(Vec2(0, y0 as i32), Vec2(self.width, y1 - y0));

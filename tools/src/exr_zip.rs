@@ -3,23 +3,53 @@
 //! bytes, replaced by their differences (+128), and zlib-compressed.
 //!
 //! Written here rather than through the `exr` crate's compressor so that the
-//! deflate behind it can be chosen: zlib-rs (through `flate2`) at level
-//! [`LEVEL`] compresses our passes 2–3× faster than the crate's miniz_oxide at
-//! level 4, for files a few percent larger (figures in README, "EXR overhead").
+//! deflate behind it can be chosen: zlib-rs (through `flate2`) at its default level
+//! ([`ZipLevel::DEFAULT`]) compresses our passes 2–3× faster than the crate's
+//! miniz_oxide at level 4, for files a few percent larger (figures in README, "EXR
+//! overhead").
 
 use std::io::Write as _;
 
-/// zlib level: 1 is zlib-rs's fastest (quick) strategy, 6 its default.
-pub const LEVEL: u32 = 2;
+/// A zlib level for ZIP and ZIPS blocks, 1 (fastest) to 9 (smallest); the default is
+/// [`ZipLevel::DEFAULT`]. Any level's blocks are ordinary zlib streams, read by every
+/// OpenEXR reader; the level changes only the time spent and the files' size (README,
+/// "EXR overhead"; `configs/assignment4.toml`, whole process: level 1 −10 % CPU for
+/// files 12 % larger than the default's, level 6 +38 % CPU for files 6 % smaller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ZipLevel(u8);
 
-/// The predictor-and-deflate form of `raw`, or `None` when it is not smaller
-/// (the format then stores the block raw).
-pub(crate) fn compress(raw: &[u8]) -> Option<Vec<u8>> {
+impl ZipLevel {
+    /// Level 2: zlib-rs's fast strategy, 2–3× the speed of the `exr` crate's level 4
+    /// for files a few per cent larger.
+    pub const DEFAULT: ZipLevel = ZipLevel(2);
+    /// The levels there are.
+    pub const RANGE: std::ops::RangeInclusive<u8> = 1..=9;
+
+    /// The level `level`, if it is one of [`ZipLevel::RANGE`].
+    pub fn new(level: u8) -> Option<ZipLevel> {
+        Self::RANGE.contains(&level).then_some(ZipLevel(level))
+    }
+
+    /// The level as a number.
+    pub fn get(self) -> u8 {
+        self.0
+    }
+}
+
+impl Default for ZipLevel {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The predictor-and-deflate form of `raw` at zlib level `level`, or `None` when it is
+/// not smaller (the format then stores the block raw).
+pub(crate) fn compress(raw: &[u8], level: ZipLevel) -> Option<Vec<u8>> {
     if raw.is_empty() {
         return None;
     }
-    let mut encoder =
-        flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), flate2::Compression::new(LEVEL));
+    let level = flate2::Compression::new(u32::from(level.get()));
+    let mut encoder = flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), level);
     // The predicted bytes go to the encoder a chunk at a time through one small buffer
     // rather than a second block-sized one, zeroed and written first (assignment4: 2.5 %
     // fewer instructions, README "EXR overhead"); the deflate stream does not depend on
@@ -188,9 +218,38 @@ mod tests {
 
     fn reads_back(width: usize, lines: usize) {
         let raw: Vec<u8> = (0..width * lines).flat_map(|i| ((i % 53) as f32 * 0.125).to_le_bytes()).collect();
-        let compressed = compress(&raw).expect("a smooth ramp compresses");
+        let compressed = compress(&raw, ZipLevel::DEFAULT).expect("a smooth ramp compresses");
         assert!(compressed.len() < raw.len() / 2);
         assert_eq!(exr_decompresses(&raw, compressed, width, lines), raw);
+    }
+
+    #[test]
+    fn every_zip_level_is_read_back_and_the_higher_ones_are_no_larger() {
+        // Noise in the low bytes over a ramp: something for the levels to differ on.
+        let (width, lines) = (640, 16);
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let raw: Vec<u8> = (0..width * lines)
+            .flat_map(|i| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                ((i / 7) as f32 * 0.01 + (state % 8) as f32 * 1e-6).to_le_bytes()
+            })
+            .collect();
+        let sizes: Vec<usize> = ZipLevel::RANGE
+            .map(|level| {
+                let compressed = compress(&raw, ZipLevel::new(level).unwrap()).expect("compressible");
+                let size = compressed.len();
+                assert_eq!(exr_decompresses(&raw, compressed, width, lines), raw, "level {level}");
+                size
+            })
+            .collect();
+        println!("block of {} bytes, levels 1-9: {sizes:?}", raw.len());
+        assert!(sizes[8] < sizes[0], "level 9 ({}) is not smaller than level 1 ({})", sizes[8], sizes[0]);
+        assert!(sizes[8] <= sizes[1] && sizes[5] <= sizes[1], "levels 6 and 9 against 2: {sizes:?}");
+        assert_eq!(ZipLevel::new(0), None);
+        assert_eq!(ZipLevel::new(10), None);
+        assert_eq!(ZipLevel::default(), ZipLevel::DEFAULT);
     }
 
     /// The split and predictor, written to vectorise, against their definition, for
@@ -243,7 +302,7 @@ mod tests {
                 state as u8
             })
             .collect();
-        assert_eq!(compress(&noise), None);
-        assert_eq!(compress(&[]), None);
+        assert_eq!(compress(&noise, ZipLevel::DEFAULT), None);
+        assert_eq!(compress(&[], ZipLevel::DEFAULT), None);
     }
 }

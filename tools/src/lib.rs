@@ -62,6 +62,7 @@ pub use crate::exr_header::ExrValue;
 pub use crate::exr_stream::write_exr;
 pub use crate::exr_stream::{ExrStream, StreamChannel};
 pub use crate::exr_write::{ExrCompression, ExrOptions, ExrSample};
+pub use crate::exr_zip::ZipLevel;
 pub use crate::image::{Channel, Format, Image, SampleType, byte_to_f32, split_name};
 pub use crate::ldr::{PngSpec, TgaStream, png_srgb_intent, write_png, write_png_as, write_png_rgba, write_tga};
 pub use crate::numfmt::format_g;

@@ -45,6 +45,11 @@ fn job_file_errors_name_the_file_and_the_place() {
         ("size-zero", "4:8: size [0, 0] is not a positive image size".into()),
         ("bounces-negative", "5:11: bounces -1 is outside 0..=64".into()),
         ("transparent-background-not-bool", "5:26: transparent_background: expected true or false, found 3".into()),
+        ("zip-level-out-of-range", "5:37: exr.zip_level 10 is not a zlib level (1 fastest to 9 smallest)".into()),
+        (
+            "zip-level-without-zip",
+            "5:7: job 'a': exr: zip_level 4 applies to compression \"zip\" and \"zips\", not \"piz\"".into(),
+        ),
         ("not-utf8", "4:20: this is not text (invalid UTF-8 byte)".into()),
         ("control-character-name", "2:8: name 'a\\0b' holds a control character".into()),
         (
