@@ -10,6 +10,7 @@
 
 use crate::error::{Error, Result};
 use crate::job::Job;
+use crate::output::{ExrSettings, ZipLevel};
 use crate::scene::{SceneDesc, Shape};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -88,7 +89,16 @@ fn outputs_text(job: &Job) -> String {
     let name = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let mut text = format!("{}\n", job.name);
     if let Some(exr) = &job.exr {
-        text += &format!("exr {} {:?} {:?}\n", name(exr), job.exr_passes, job.exr_settings);
+        // Written out rather than `{:?}`: the level joined the settings later, and a job
+        // at the default level keeps the record it had (`--skip-existing` still skips it).
+        let ExrSettings { float, multipart, compression, zip_level } = &job.exr_settings;
+        let level =
+            if *zip_level == ZipLevel::DEFAULT { String::new() } else { format!(" zip_level {}", zip_level.get()) };
+        text += &format!(
+            "exr {} {:?} ExrSettings {{ float: {float:?}, multipart: {multipart:?}, compression: {compression:?} }}{level}\n",
+            name(exr),
+            job.exr_passes
+        );
     }
     for ldr in &job.ldr {
         text += &format!("ldr {} {:?}\n", name(ldr), job.tonemap);

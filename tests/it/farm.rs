@@ -242,6 +242,14 @@ fn skip_existing_skips_finished_jobs_and_tiles_and_renders_what_changed() {
     assert_eq!(run(&[]), "skipped");
     assert_eq!(run(&["--set", "bounces=1"]), "done", "other settings");
     assert_eq!(run(&["--set", "bounces=1"]), "skipped");
+    // zlib's level: the default is level 2, whose record is the one without the key;
+    // another level changes the EXR's bytes, so the job renders again.
+    let level = |n: u8| format!("exr={{path=\"{{name}}.exr\",zip_level={n}}}");
+    assert_eq!(run(&["--set", "bounces=1", "--set", &level(2)]), "skipped", "the default level");
+    assert_eq!(run(&["--set", "bounces=1", "--set", &level(1)]), "done", "another zip level");
+    assert_eq!(run(&["--set", "bounces=1", "--set", &level(1)]), "skipped");
+    assert_eq!(run(&["--set", "bounces=1"]), "done", "back at the default level");
+    assert_eq!(run(&["--set", "bounces=1"]), "skipped");
     std::fs::write(dir.path().join("o/gem.png"), b"changed by someone").unwrap();
     assert_eq!(run(&["--set", "bounces=1"]), "done", "an output changed");
     assert_eq!(run(&["--tile", "1/2"]), "done");
