@@ -11,6 +11,9 @@ ratio of medians, and the same for CPU time (user + system, from the child's
 rusage), which a loaded machine disturbs less than wall time."""
 import os, statistics, subprocess, sys, tempfile, time
 
+if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help"):
+    print(__doc__)
+    sys.exit(0)
 rounds = int(sys.argv[1]) if len(sys.argv) > 1 else 10
 binaries = sys.argv[2:] or ["target/release/raytracer"]
 configs = ["configs/bench-seed.toml", "configs/assignment4.toml"]
