@@ -86,12 +86,7 @@ fn bvh_matches_brute_force_on_generated_meshes() {
     for size in [12_000, CACHED_MAX_TRIANGLES + 4000] {
         for kind in [MeshKind::Heightfield, MeshKind::Subdivided, MeshKind::Soup, MeshKind::Thin] {
             let mesh = mesh::generate(kind, size, 2, Some(&bunny)).unwrap();
-            let triangles: Vec<Triangle> = mesh
-                .triangles
-                .iter()
-                .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
-                .filter(|t| t.normal().length_squared() > 0.0)
-                .collect();
+            let triangles = trace::f32_triangles(&mesh.vertices, &mesh.triangles);
             let priced_as_cached = triangles.len() <= CACHED_MAX_TRIANGLES;
             assert_eq!(priced_as_cached, size < CACHED_MAX_TRIANGLES, "{kind:?}: {} triangles", triangles.len());
             check_triangles(&format!("{kind:?} {}", triangles.len()), &triangles, 400);

@@ -9,6 +9,7 @@ use crate::accel::{BvhStats, PACKET, Triangles};
 use crate::error::{Error, Result};
 use crate::geometry::{Ray, Triangle};
 use crate::render::{CAMERA_TILE, band_tiles};
+use glam::DVec3;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -94,16 +95,22 @@ impl Report {
     }
 }
 
+/// Indexed triangles (`vertices`, and three vertex indices each) in f32, the same
+/// rounding the renderer uses, without the zero-area ones that no watertight test can
+/// hit: a loaded OBJ's or a generated mesh's.
+pub fn f32_triangles(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Vec<Triangle> {
+    triangles
+        .par_iter()
+        .map(|t| Triangle { v: t.map(|i| vertices[i as usize].as_vec3a()) })
+        .filter(|t| t.normal().length_squared() > 0.0)
+        .collect()
+}
+
 /// The mesh's triangles in f32 (the same rounding the renderer uses), dropping the
 /// zero-area ones that no watertight test can hit.
 pub fn load_triangles(path: &Path) -> Result<Vec<Triangle>> {
     let mesh = crate::scene::obj::load(path, &crate::scene::limits::DEFAULT_LIMITS)?;
-    let triangles: Vec<Triangle> = mesh
-        .triangles
-        .par_iter()
-        .map(|t| Triangle { v: t.map(|i| mesh.vertices[i as usize].as_vec3a()) })
-        .filter(|t| t.normal().length_squared() > 0.0)
-        .collect();
+    let triangles = f32_triangles(&mesh.vertices, &mesh.triangles);
     if triangles.is_empty() {
         return Err(Error::io(path, std::io::Error::other("the mesh has no triangle with an area")));
     }
