@@ -1,8 +1,8 @@
 //! Where each light's last shadow ray was blocked, tried first by the next.
 
-/// Per light and recursion depth, the triangle block that blocked the last shadow ray:
-/// neighbouring pixels' shadow rays usually meet the same occluder, so it is tried
-/// before the BVH. One per worker, reused across its pixels, and allocated once
+/// Per light and recursion depth, the triangle block that blocked the last shadow ray
+/// (`u32::MAX`, none, if it was not blocked): neighbouring pixels' shadow rays usually
+/// meet the same occluder, so it is tried before the BVH. One per worker, reused across its pixels, and allocated once
 /// ([`super::Integrator::hints`]) so that no ray allocates.
 #[derive(Debug, Clone, Default)]
 pub struct OccluderHints {

@@ -42,6 +42,8 @@ fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
     assert!(set.has_bvh());
     let rays = all.len() / 2;
     let (mut hits, mut blocked) = (0, 0);
+    // Carried from ray to ray, as a render's worker carries a light's hint.
+    let (mut hint, mut short_hint) = (u32::MAX, u32::MAX);
     for (i, ray) in all.iter().enumerate() {
         let expected = brute_force(triangles, ray);
         let found = set.closest(ray, 0.0, f32::INFINITY);
@@ -63,6 +65,12 @@ fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
         let t_max = expected.map_or(1.0, |e| e.0 * 0.999);
         let expect_short = expected.is_some_and(|e| e.0 < t_max);
         assert_eq!(set.occluded(ray, 0.0, t_max), expect_short, "{name}: ray {i}: short occlusion");
+        // The hinted query answers the same whatever the last ray left; it leaves a
+        // block exactly when the ray is blocked.
+        for (hint, t_max, expected) in [(&mut hint, f32::INFINITY, occluded), (&mut short_hint, t_max, expect_short)] {
+            assert_eq!(set.occluded_hinted(ray, 0.0, t_max, hint), expected, "{name}: ray {i}: hinted occlusion");
+            assert_eq!(*hint != u32::MAX, expected, "{name}: ray {i}: hint {hint} left");
+        }
     }
     assert!(hits > rays / 10 && blocked == hits, "{name}: only {hits} hits of {}", all.len());
 }
