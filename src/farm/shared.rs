@@ -7,7 +7,7 @@
 use super::fingerprint::Fingerprint;
 use super::record;
 use super::report::JobProgress;
-use super::task::{Started, TaskOptions, TaskReport, Unfinished, skipped, unfinished};
+use super::task::{Existing, Started, TaskOptions, TaskReport, Unfinished, existing, skipped};
 use crate::error::Result;
 use crate::job::Job;
 use crate::job::shared::Held;
@@ -38,9 +38,9 @@ pub fn begin_group(
         }
         return rendered.map(|rendered| Started::Writing { rendered, record: None });
     }
-    let Unfinished { desc, world, fingerprint, start } = match unfinished(job)? {
-        Ok(unfinished) => unfinished,
-        Err(skipped) => return Ok(Started::Done(skipped)),
+    let Unfinished { desc, world, fingerprint, start } = match existing(job)? {
+        Existing::Unfinished(unfinished) => unfinished,
+        Existing::Finished(skipped) => return Ok(Started::Done(skipped)),
     };
     // The jobs of the scene `desc` have their fingerprints from it too. One that cannot
     // be taken is left out of the trace: at its turn it fails (or renders) on its own.

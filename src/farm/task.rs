@@ -92,9 +92,9 @@ pub fn start(job: &Job, options: TaskOptions, progress: &JobProgress<'_>) -> Res
         let rendered = job.start(&|rows| progress.inc(rows))?;
         return Ok(Started::Writing { rendered, record: None });
     }
-    let Unfinished { desc, world, fingerprint, start } = match unfinished(job)? {
-        Ok(unfinished) => unfinished,
-        Err(skipped) => return Ok(Started::Done(skipped)),
+    let Unfinished { desc, world, fingerprint, start } = match existing(job)? {
+        Existing::Unfinished(unfinished) => unfinished,
+        Existing::Finished(skipped) => return Ok(Started::Done(skipped)),
     };
     let rendered = job.start_loaded((desc, world), start.elapsed(), &|rows| progress.inc(rows))?;
     Ok(Started::Writing { rendered, record: Some(fingerprint) })
@@ -113,16 +113,26 @@ pub struct Unfinished {
     pub start: Instant,
 }
 
-/// Loads `job` and decides for `--skip-existing`: the job to render, or (`Err`) the
-/// report of a job an earlier run finished.
-pub fn unfinished(job: &Job) -> Result<std::result::Result<Unfinished, TaskReport>> {
+/// What `--skip-existing` finds of a job's files.
+// Made once per job and taken apart at once: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum Existing {
+    /// Missing, or written for a job that has since changed: the job, loaded, is to render.
+    Unfinished(Unfinished),
+    /// An earlier run's of this very job: the report of the skip.
+    Finished(TaskReport),
+}
+
+/// Loads `job` and decides for `--skip-existing` whether it is to render. An `Err` is
+/// a job that cannot be loaded, which is not the same as one to skip.
+pub fn existing(job: &Job) -> Result<Existing> {
     let start = Instant::now();
     let (desc, world) = job.load()?;
     let fingerprint = Fingerprint::of(job, &desc)?;
     if record::stale(job, &fingerprint).is_none() {
-        return Ok(Err(skipped(job, &desc)));
+        return Ok(Existing::Finished(skipped(job, &desc)));
     }
-    Ok(Ok(Unfinished { desc, world, fingerprint, start }))
+    Ok(Existing::Unfinished(Unfinished { desc, world, fingerprint, start }))
 }
 
 /// The report of `job` (of the scene `desc`) found finished by `--skip-existing`.
