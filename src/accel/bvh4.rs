@@ -32,6 +32,14 @@ pub(super) const STACK: usize = 128;
 /// ray really crosses, which would break the triangles' watertightness.
 pub(super) const FAR_SCALE: f32 = 1.000_000_4;
 
+/// Trees whose nodes and leaf items take at most this many bytes are traversed without
+/// prefetching: they stay in a core's first-level data cache (32 KiB on every x86-64
+/// core of the last decade), where a prefetch only costs its instructions. The course's
+/// meshes but the 1k bunny are this small; the 800 × 800 gem took 5.1 % fewer
+/// instructions and 2 % less time without (README, *Big meshes*). Bigger trees keep
+/// it: at 4 000 triangles (237 KB) random rays took 5–9 % longer without.
+pub const UNPREFETCHED_MAX_BYTES: usize = 32 << 10;
+
 /// Four child boxes (`bounds[0]` lower x, y, z; `bounds[1]` upper) and their
 /// references. Empty slots have inverted boxes, which no ray enters.
 #[derive(Debug, Clone, Copy)]
@@ -177,6 +185,8 @@ pub struct Bvh4 {
     pub(super) nodes: Vec<Node4>,
     /// Most entries a traversal can stack: three per level (at most [`STACK`]).
     stack_need: usize,
+    /// Whether traversal prefetches the children it enters ([`Bvh4::fit_prefetch`]).
+    prefetch: bool,
 }
 
 /// Why a tree could not be built.
@@ -200,6 +210,17 @@ impl Bvh4 {
             }
         }
         stats
+    }
+
+    /// Decides whether traversal prefetches, for a tree whose leaf items take
+    /// `item_bytes`: not when the tree and its items fit in [`UNPREFETCHED_MAX_BYTES`].
+    pub(super) fn fit_prefetch(&mut self, item_bytes: usize) {
+        self.prefetch = std::mem::size_of_val(&self.nodes[..]) + item_bytes > UNPREFETCHED_MAX_BYTES;
+    }
+
+    /// True if traversal prefetches the children it enters.
+    pub fn prefetches(&self) -> bool {
+        self.prefetch
     }
 
     /// Finds the nearest hit: `leaf` tests the leaves the ray reaches, nearest first.
@@ -270,9 +291,13 @@ impl Bvh4 {
     /// is known here, before the branches that lead to its load. (Single children were
     /// once left out because prefetching them cost the 1M height field's primary rays
     /// 8–14 %; measured again with the leaves, 4 %, for 5–13 % on every mesh's random
-    /// rays.) A hint only: no result depends on it.
+    /// rays.) A hint only: no result depends on it. Nothing for a tree that fits in
+    /// the first-level cache ([`UNPREFETCHED_MAX_BYTES`]).
     #[inline(always)]
     pub(super) fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
+        if !self.prefetch {
+            return;
+        }
         let mut mask = mask;
         while mask != 0 {
             let child = node.child[mask.trailing_zeros() as usize];

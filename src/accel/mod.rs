@@ -14,7 +14,7 @@ mod packet;
 mod shapes;
 mod triangles;
 
-pub use bvh4::{BoxRay, Bvh4, BvhStats, TooLarge};
+pub use bvh4::{BoxRay, Bvh4, BvhStats, TooLarge, UNPREFETCHED_MAX_BYTES};
 pub use packet::PACKET;
 pub use shapes::{Shape, Shapes};
 pub use triangles::{CACHED_MAX_TRIANGLES, TriangleSlotHit, Triangles};

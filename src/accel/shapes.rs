@@ -60,8 +60,9 @@ impl Shapes {
         let bounds: Vec<Aabb> = shapes.iter().map(Shape::bounds).collect();
         let plan = Bvh4::plan(bounds, &COSTS)?;
         let mut sources = vec![0; plan.items()];
-        let bvh = plan.finish(&mut sources[..], |ids, slots| slots.copy_from_slice(ids))?;
-        let ordered = sources.iter().map(|&i| shapes[i as usize]).collect();
+        let mut bvh = plan.finish(&mut sources[..], |ids, slots| slots.copy_from_slice(ids))?;
+        let ordered: Vec<Shape> = sources.iter().map(|&i| shapes[i as usize]).collect();
+        bvh.fit_prefetch(std::mem::size_of_val(&ordered[..]));
         Ok(Shapes { shapes: ordered, sources, bvh: Some(bvh) })
     }
 

@@ -68,12 +68,13 @@ impl Triangles {
         let costs = if triangles.len() <= CACHED_MAX_TRIANGLES { &CACHED_COSTS } else { &COSTS };
         let plan = Bvh4::plan(bounds, costs)?;
         let mut sources = vec![u32::MAX; plan.items() * 4];
-        let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
+        let mut bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
             for (block, chunk) in lanes.chunks_exact_mut(4).zip(ids.chunks(4)) {
                 block[..chunk.len()].copy_from_slice(chunk);
             }
         })?;
         let blocks = pack_blocks(triangles, &sources);
+        bvh.fit_prefetch(std::mem::size_of_val(&blocks[..]));
         Ok(Triangles { blocks, sources, bvh: Some(bvh) })
     }
 
@@ -90,6 +91,12 @@ impl Triangles {
     /// True if a BVH is used.
     pub fn has_bvh(&self) -> bool {
         self.bvh.is_some()
+    }
+
+    /// True if the tree's traversal prefetches (false without a tree): see
+    /// [`crate::accel::UNPREFETCHED_MAX_BYTES`].
+    pub fn prefetches(&self) -> bool {
+        self.bvh.as_ref().is_some_and(Bvh4::prefetches)
     }
 
     /// The tree's figures, if there is a tree.

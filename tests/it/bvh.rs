@@ -23,8 +23,12 @@ fn brute_force(triangles: &[Triangle], ray: &Ray) -> Option<(f32, usize)> {
     best
 }
 
-fn check_mesh(name: &str, rays: usize) {
+/// [`check_triangles`] on a course mesh whose tree prefetches (`prefetches`) or not
+/// (`accel::UNPREFETCHED_MAX_BYTES`): the tests cover both traversals.
+fn check_mesh(name: &str, rays: usize, prefetches: bool) {
     let triangles = trace::load_triangles(&repo(&format!("scenes/course/{name}"))).unwrap();
+    let set = Triangles::new(&triangles).unwrap();
+    assert_eq!(set.prefetches(), prefetches, "{name}: {} tree bytes", set.stats().map_or(0, |s| s.bytes));
     check_triangles(name, &triangles, rays);
 }
 
@@ -77,12 +81,12 @@ fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
 
 #[test]
 fn bvh_matches_brute_force_on_bunny_200() {
-    check_mesh("bunny_200.obj", 4000);
+    check_mesh("bunny_200.obj", 4000, false);
 }
 
 #[test]
 fn bvh_matches_brute_force_on_bunny_5k() {
-    check_mesh("bunny_5k.obj", 1500);
+    check_mesh("bunny_5k.obj", 1500, true);
 }
 
 /// The benchmark's generated shapes (small versions): soup and slivers stress the

@@ -72,7 +72,7 @@ impl Plan {
         if let Some(tree) = tree {
             tree.drop_in_parallel();
         }
-        let bvh = Bvh4 { nodes, stack_need: 3 * depth + 1 };
+        let bvh = Bvh4 { nodes, stack_need: 3 * depth + 1, prefetch: true };
         debug_assert_eq!(bvh.stats().depth, depth);
         if bvh.stack_need > STACK {
             return Err(TooLarge);
