@@ -35,8 +35,8 @@ pub(super) const FAR_SCALE: f32 = 1.000_000_4;
 /// Trees whose nodes and leaf items take at most this many bytes are traversed without
 /// prefetching: they stay in a core's first-level data cache (32 KiB on every x86-64
 /// core of the last decade), where a prefetch only costs its instructions. The course's
-/// meshes but the 1k bunny are this small; the 800 × 800 gem took 5.1 % fewer
-/// instructions and 2 % less time without (README, *Big meshes*). Bigger trees keep
+/// meshes but the 1k bunny are this small; the 800 × 800 gem took 4.4 % fewer
+/// instructions and 2 % less CPU time without (README, *Big meshes*). Bigger trees keep
 /// it: at 4 000 triangles (237 KB) random rays took 5–9 % longer without.
 pub const UNPREFETCHED_MAX_BYTES: usize = 32 << 10;
 

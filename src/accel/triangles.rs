@@ -377,10 +377,17 @@ struct Any<'a> {
 impl AnyLeaves for Any<'_> {
     #[inline(always)]
     fn test(&mut self, first: u32, count: u32) -> bool {
+        // A loop rather than `Iterator::position`, which the compiler kept as a call per
+        // leaf (the gem's shadow rays: 1.4M calls, 148 instructions each).
         let blocks = self.blocks.get(first as usize..(first + count) as usize).unwrap_or_default();
-        let hit = blocks.iter().position(|block| block.intersect(&self.pre, self.t_min).below(self.t_max) != 0);
-        self.found = hit.map(|i| first + i as u32);
-        hit.is_some()
+        self.found = None;
+        for (block, index) in blocks.iter().zip(first..) {
+            if block.intersect(&self.pre, self.t_min).below(self.t_max) != 0 {
+                self.found = Some(index);
+                return true;
+            }
+        }
+        false
     }
 
     #[inline(always)]
