@@ -5,7 +5,7 @@
 //! the input, whatever order the traversal meets the leaves in.
 
 use super::build::Costs;
-use super::bvh4::{BoxRay, Bvh4, TooLarge};
+use super::bvh4::{AnyLeaves, BoxRay, Bvh4, ClosestLeaves, TooLarge};
 use crate::geometry::{Aabb, InstancedSphere, Ray, Sphere};
 
 /// Up to this many shapes are tested one by one.
@@ -99,43 +99,78 @@ impl Shapes {
     /// The nearest hit in `(t_min, t_max)` as `(t, slot)`.
     #[inline]
     pub fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(f32, u32)> {
-        let mut best: Option<(f32, u32)> = None;
-        let mut leaf = |first: u32, count: u32, t_max: f32| {
-            let mut accepted = None;
-            for slot in first..first + count {
-                // Ties need a best hit to compete with; nudge the bound up by one ulp.
-                let limit = if best.is_some() { t_max.next_up() } else { t_max };
-                let Some(t) = self.shapes[slot as usize].intersect(ray, t_min, limit) else { continue };
-                let first = |bs: u32| self.sources[slot as usize] < self.sources[bs as usize];
-                if best.is_none_or(|(bt, bs)| t < bt || (t == bt && first(bs))) {
-                    best = Some((t, slot));
-                    accepted = Some(t);
-                }
-            }
-            accepted
-        };
+        let mut leaves = Closest { shapes: &self.shapes, sources: &self.sources, ray, t_min, best: None };
         match &self.bvh {
             Some(bvh) => {
-                bvh.closest(&BoxRay::new(ray, t_min), t_max, &mut leaf);
+                bvh.closest(&BoxRay::new(ray, t_min), t_max, &mut leaves);
             }
             None => {
-                leaf(0, self.shapes.len() as u32, t_max);
+                leaves.test(0, self.shapes.len() as u32, t_max);
             }
         }
-        best
+        leaves.best
     }
 
     /// True if any shape lies on the ray in `(t_min, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        let mut leaf = |first: u32, count: u32| {
-            self.shapes[first as usize..(first + count) as usize]
-                .iter()
-                .any(|s| s.intersect(ray, t_min, t_max).is_some())
-        };
+        let mut leaves = Any { shapes: &self.shapes, ray, t_min, t_max };
         match &self.bvh {
-            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, &mut leaf),
-            None => leaf(0, self.shapes.len() as u32),
+            Some(bvh) => bvh.any(&BoxRay::new(ray, t_min), t_max, &mut leaves),
+            None => leaves.test(0, self.shapes.len() as u32),
         }
+    }
+}
+
+// The leaf tests are named types rather than closures, as the triangles' are: a
+// closure used by both the tree and the scan stayed a call per ray (the seed's
+// spheres: 932 108 calls, a dozen instructions each only to set it up).
+
+/// The closest-hit leaf test: the nearest shape so far.
+struct Closest<'a> {
+    shapes: &'a [Shape],
+    sources: &'a [u32],
+    ray: &'a Ray,
+    t_min: f32,
+    best: Option<(f32, u32)>,
+}
+
+impl ClosestLeaves for Closest<'_> {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32> {
+        let mut accepted = None;
+        for slot in first..first + count {
+            // Ties need a best hit to compete with; nudge the bound up by one ulp.
+            let limit = if self.best.is_some() { t_max.next_up() } else { t_max };
+            let Some(shape) = self.shapes.get(slot as usize) else { break };
+            let Some(t) = shape.intersect(self.ray, self.t_min, limit) else { continue };
+            let source = |s: u32| self.sources.get(s as usize).copied().unwrap_or(u32::MAX);
+            if self.best.is_none_or(|(bt, bs)| t < bt || (t == bt && source(slot) < source(bs))) {
+                self.best = Some((t, slot));
+                accepted = Some(t);
+            }
+        }
+        accepted
+    }
+}
+
+/// The any-hit leaf test.
+struct Any<'a> {
+    shapes: &'a [Shape],
+    ray: &'a Ray,
+    t_min: f32,
+    t_max: f32,
+}
+
+impl AnyLeaves for Any<'_> {
+    #[inline(always)]
+    fn test(&mut self, first: u32, count: u32) -> bool {
+        let shapes = self.shapes.get(first as usize..(first + count) as usize).unwrap_or_default();
+        for shape in shapes {
+            if shape.intersect(self.ray, self.t_min, self.t_max).is_some() {
+                return true;
+            }
+        }
+        false
     }
 }

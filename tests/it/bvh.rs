@@ -318,3 +318,57 @@ fn world_packets_match_single_rays_on_every_course_scene() {
     println!("{checked} camera-ray hits of {} scenes the same through packets", course_scenes().len());
     assert!(checked > 10_000);
 }
+
+/// Spheres, scanned (up to six) or in a tree, find what testing every one finds: the
+/// nearest distance, then the first in the input (copies of a sphere tie), and the
+/// same occlusion, whole and cut short.
+#[test]
+fn shapes_match_brute_force_with_and_without_a_tree() {
+    use glam::DVec3;
+    use raytracer::accel::{Shape, Shapes};
+    use raytracer::geometry::Sphere;
+    // Centres and radii from a fixed 64-bit LCG: reproducible, no crate needed.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut unit = move || {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for count in [5, 300] {
+        let mut shapes = Vec::new();
+        while shapes.len() < count {
+            let center = Vec3A::new(unit(), unit(), unit()) * 2.0 - 1.0;
+            let sphere = Shape::Sphere(Sphere { center, radius: 0.05 + 0.2 * unit() });
+            shapes.push(sphere);
+            if shapes.len() % 4 == 0 {
+                shapes.push(sphere);
+            }
+        }
+        let set = Shapes::new(&shapes).unwrap();
+        assert_eq!(set.has_bvh(), count > 6, "{count} spheres");
+        let (mut hits, mut ties) = (0, 0);
+        // Random rays, and as many from the same origins aimed at a sphere's centre.
+        let mut rays = make::random((DVec3::ZERO, 2.0), 1500, 7);
+        let aimed: Vec<Ray> = rays
+            .iter()
+            .zip(shapes.iter().cycle())
+            .filter_map(|(ray, shape)| match shape {
+                Shape::Sphere(s) => Some(Ray::new(ray.origin, (s.center - ray.origin).normalize())),
+                Shape::Instanced(_) => None,
+            })
+            .collect();
+        rays.extend(aimed);
+        for (i, ray) in rays.iter().enumerate() {
+            let all: Vec<Option<f32>> = shapes.iter().map(|s| s.intersect(ray, 0.0, f32::INFINITY)).collect();
+            let nearest = all.iter().flatten().copied().reduce(f32::min);
+            let expected = nearest.and_then(|t| all.iter().position(|&a| a == Some(t)).map(|index| (t, index)));
+            let found = set.closest(ray, 0.0, f32::INFINITY).map(|(t, slot)| (t, set.source(slot) as usize));
+            assert_eq!(found, expected, "{count} spheres, ray {i}");
+            ties += usize::from(nearest.is_some_and(|t| all.iter().filter(|&&a| a == Some(t)).count() > 1));
+            hits += usize::from(expected.is_some());
+            assert_eq!(set.occluded(ray, 0.0, f32::INFINITY), expected.is_some(), "{count} spheres, ray {i}");
+            let short = nearest.map_or(1.0, |t| t * 0.999);
+            assert_eq!(set.occluded(ray, 0.0, short), nearest.is_some_and(|t| t < short), "{count} spheres, ray {i}");
+        }
+        assert!(hits > 300 && ties > 30, "{count} spheres: {hits} hits, {ties} ties of 3000 rays");
+    }
+}
