@@ -37,7 +37,7 @@ pub(super) const FAR_SCALE: f32 = 1.000_000_4;
 /// core of the last decade), where a prefetch only costs its instructions. The course's
 /// meshes but the 1k bunny are this small; the 800 × 800 gem took 4.4 % fewer
 /// instructions and 2 % less CPU time without (README, *Big meshes*). Bigger trees keep
-/// it: at 4 000 triangles (237 KB) random rays took 5–9 % longer without.
+/// it: at 4 000 triangles (237 KB) random rays took 1.5–9 % longer without.
 pub const UNPREFETCHED_MAX_BYTES: usize = 32 << 10;
 
 /// Four child boxes (`bounds[0]` lower x, y, z; `bounds[1]` upper) and their

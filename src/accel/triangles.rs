@@ -153,7 +153,7 @@ impl Triangles {
     /// [`Triangles::occluded`], trying first the block in `hint` (the one that blocked
     /// this light's previous shadow ray, which neighbouring pixels usually share) and
     /// leaving there the block that blocks this ray, or no block (`u32::MAX`) if none
-    /// does: a lit neighbour's successor is usually lit too, and testing a stale block
+    /// does: the pixel after a lit one is usually lit too, and testing a stale block
     /// for it was pure cost (−0.5 % of the gem's and bench-seed's instructions). The
     /// answer is the same with any hint — a yes from one block is a yes — so images do
     /// not depend on it.

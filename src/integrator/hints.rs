@@ -2,8 +2,9 @@
 
 /// Per light and recursion depth, the triangle block that blocked the last shadow ray
 /// (`u32::MAX`, none, if it was not blocked): neighbouring pixels' shadow rays usually
-/// meet the same occluder, so it is tried before the BVH. One per worker, reused across its pixels, and allocated once
-/// ([`super::Integrator::hints`]) so that no ray allocates.
+/// meet the same occluder, so it is tried before the BVH. One per worker, reused across
+/// its pixels, and allocated once ([`super::Integrator::hints`]) so that no ray
+/// allocates.
 #[derive(Debug, Clone, Default)]
 pub struct OccluderHints {
     blocks: Vec<u32>,

@@ -28,7 +28,7 @@ fn brute_force(triangles: &[Triangle], ray: &Ray) -> Option<(f32, usize)> {
 fn check_mesh(name: &str, rays: usize, prefetches: bool) {
     let triangles = trace::load_triangles(&repo(&format!("scenes/course/{name}"))).unwrap();
     let set = Triangles::new(&triangles).unwrap();
-    assert_eq!(set.prefetches(), prefetches, "{name}: {} tree bytes", set.stats().map_or(0, |s| s.bytes));
+    assert_eq!(set.prefetches(), prefetches, "{name}: {} node bytes", set.stats().map_or(0, |s| s.bytes));
     check_triangles(name, &triangles, rays);
 }
 
