@@ -23,10 +23,11 @@ const COSTS: Costs = Costs { width: 4, traversal: 1.0, max_leaf: 8 };
 
 /// The prices for meshes of at most [`CACHED_MAX_TRIANGLES`]: a node visit at 0.7 of a
 /// block test, so leaves split more. Such a tree (blocks of 144 bytes, a 128-byte node
-/// per ~3 blocks) fits in a core's 1 MiB L2, where a node visit is its ~25 operations
-/// against a block's ~40; on big meshes nearly every node visit misses the cache, and
-/// the same price made the 1M soup's and slivers' rays 9–19 % slower (README, *Big
-/// meshes*). Measured by instructions (one thread, `benches/instructions.py`,
+/// per ~3 blocks; about 770 KB at the largest) stays within a core's L2 or close to it
+/// (512 KiB on the EPYC measured, 1–2 MiB on newer cores), where a node visit is its ~25
+/// operations against a block's ~40; on big meshes nearly every node visit misses the
+/// cache, and the same price made the 1M soup's and slivers' rays 9–19 % slower (README,
+/// *Big meshes*). Measured by instructions (one thread, `benches/instructions.py`,
 /// `ray_instructions.py`): the 800 × 800 gem −5.5 %, the bunny_1k scene −2.7 %, the
 /// seed's 27 renders −0.8 %, 4 096-triangle soups and height fields −4.3 … +0.3 % a ray.
 /// The images do not depend on the tree.
