@@ -227,15 +227,18 @@ impl Bvh4 {
     /// Returns the last distance it accepted.
     #[inline]
     pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
-        if self.stack_need <= SHALLOW_STACK {
-            self.closest_with::<ShallowStack<(u32, f32)>>(ray, t_max, leaf)
-        } else {
-            self.closest_with::<Stack<(u32, f32)>>(ray, t_max, leaf)
+        // The prefetch decided per tree, not per node visit: a branch on the flag in the
+        // loop cost the 1M meshes' closest-hit rays 3–5 % more instructions. Deep trees
+        // (past the shallow stack) are never small enough to go without.
+        match (self.stack_need <= SHALLOW_STACK, self.prefetch) {
+            (true, false) => self.closest_with::<ShallowStack<(u32, f32)>, false>(ray, t_max, leaf),
+            (true, true) => self.closest_with::<ShallowStack<(u32, f32)>, true>(ray, t_max, leaf),
+            (false, _) => self.closest_with::<Stack<(u32, f32)>, true>(ray, t_max, leaf),
         }
     }
 
     #[inline(always)]
-    fn closest_with<S: TraversalStack<(u32, f32)>>(
+    fn closest_with<S: TraversalStack<(u32, f32)>, const PREFETCH: bool>(
         &self,
         ray: &BoxRay,
         mut t_max: f32,
@@ -248,7 +251,7 @@ impl Bvh4 {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
                 let (dist, mut mask) = ray.enter(node, t_max);
-                self.prefetch_children(node, mask, |first| leaf.prefetch(first));
+                self.prefetch_children::<PREFETCH>(node, mask, |first| leaf.prefetch(first));
                 if mask != 0 {
                     let a = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -291,11 +294,11 @@ impl Bvh4 {
     /// is known here, before the branches that lead to its load. (Single children were
     /// once left out because prefetching them cost the 1M height field's primary rays
     /// 8–14 %; measured again with the leaves, 4 %, for 5–13 % on every mesh's random
-    /// rays.) A hint only: no result depends on it. Nothing for a tree that fits in
-    /// the first-level cache ([`UNPREFETCHED_MAX_BYTES`]).
+    /// rays.) A hint only: no result depends on it. Nothing when `PREFETCH` is false,
+    /// for a tree that fits in the first-level cache ([`UNPREFETCHED_MAX_BYTES`]).
     #[inline(always)]
-    pub(super) fn prefetch_children(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
-        if !self.prefetch {
+    pub(super) fn prefetch_children<const PREFETCH: bool>(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
+        if !PREFETCH {
             return;
         }
         let mut mask = mask;
@@ -313,22 +316,28 @@ impl Bvh4 {
     /// True as soon as `leaf` reports a hit in a leaf the ray reaches.
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
-        if self.stack_need <= SHALLOW_STACK {
-            self.any_with::<ShallowStack<u32>>(ray, t_max, leaf)
-        } else {
-            self.any_with::<Stack<u32>>(ray, t_max, leaf)
+        // As in `closest`: the prefetch decided per tree.
+        match (self.stack_need <= SHALLOW_STACK, self.prefetch) {
+            (true, false) => self.any_with::<ShallowStack<u32>, false>(ray, t_max, leaf),
+            (true, true) => self.any_with::<ShallowStack<u32>, true>(ray, t_max, leaf),
+            (false, _) => self.any_with::<Stack<u32>, true>(ray, t_max, leaf),
         }
     }
 
     #[inline(always)]
-    fn any_with<S: TraversalStack<u32>>(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
+    fn any_with<S: TraversalStack<u32>, const PREFETCH: bool>(
+        &self,
+        ray: &BoxRay,
+        t_max: f32,
+        leaf: &mut impl AnyLeaves,
+    ) -> bool {
         let mut stack = S::empty();
         let mut current = 0u32;
         loop {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
                 let (_, mut mask) = ray.enter(node, t_max);
-                self.prefetch_children(node, mask, |first| leaf.prefetch(first));
+                self.prefetch_children::<PREFETCH>(node, mask, |first| leaf.prefetch(first));
                 if mask != 0 {
                     current = node.child[mask.trailing_zeros() as usize];
                     mask &= mask - 1;
