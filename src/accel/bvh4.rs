@@ -213,9 +213,13 @@ impl Bvh4 {
     }
 
     /// Decides whether traversal prefetches, for a tree whose leaf items take
-    /// `item_bytes`: not when the tree and its items fit in [`UNPREFETCHED_MAX_BYTES`].
+    /// `item_bytes`: not when the tree and its items fit in [`UNPREFETCHED_MAX_BYTES`],
+    /// unless the tree is deeper than the shallow stack (the deep stack's traversal
+    /// always prefetches: a tree that deep is practically never that small, and it
+    /// saves a fourth copy of each loop).
     pub(super) fn fit_prefetch(&mut self, item_bytes: usize) {
-        self.prefetch = std::mem::size_of_val(&self.nodes[..]) + item_bytes > UNPREFETCHED_MAX_BYTES;
+        let bytes = std::mem::size_of_val(&self.nodes[..]) + item_bytes;
+        self.prefetch = bytes > UNPREFETCHED_MAX_BYTES || self.stack_need > SHALLOW_STACK;
     }
 
     /// True if traversal prefetches the children it enters.
@@ -228,8 +232,8 @@ impl Bvh4 {
     #[inline]
     pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
         // The prefetch decided per tree, not per node visit: a branch on the flag in the
-        // loop cost the 1M meshes' closest-hit rays 3–5 % more instructions. Deep trees
-        // (past the shallow stack) are never small enough to go without.
+        // loop cost the 1M meshes' closest-hit rays 3–5 % more instructions. A deep tree
+        // always prefetches (`fit_prefetch`).
         match (self.stack_need <= SHALLOW_STACK, self.prefetch) {
             (true, false) => self.closest_with::<ShallowStack<(u32, f32)>, false>(ray, t_max, leaf),
             (true, true) => self.closest_with::<ShallowStack<(u32, f32)>, true>(ray, t_max, leaf),
