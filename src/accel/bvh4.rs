@@ -6,12 +6,15 @@
 //! traversal visits hit children nearest first and skips stacked ones that the
 //! shortened interval no longer reaches; any-hit traversal stops at the first hit.
 
+mod box_ray;
 mod collapse;
 mod stack;
 
-use crate::geometry::{Aabb, Ray};
+use crate::geometry::Aabb;
+pub use box_ray::BoxRay;
+pub(super) use box_ray::overlap;
 pub(super) use collapse::LeafSlots;
-use glam::{Vec3A, Vec4};
+use glam::Vec4;
 pub(super) use stack::Stack;
 use stack::{SHALLOW_STACK, ShallowStack, TraversalStack};
 
@@ -74,59 +77,6 @@ impl Node4 {
     /// True if `slot` holds a child.
     fn used(&self, slot: usize) -> bool {
         self.bounds[0][0][slot] <= self.bounds[1][0][slot]
-    }
-}
-
-/// The per-ray constants of the 4-wide slab test.
-#[derive(Debug, Clone, Copy)]
-pub struct BoxRay {
-    pub(super) origin: [Vec4; 3],
-    pub(super) inv_dir: [Vec4; 3],
-    /// Per axis, the side of the boxes the ray enters through: 0 (lower) for positive
-    /// directions, 1 for negative ones. Masked to one bit where used, so indexing the
-    /// two sides needs no bounds check.
-    pub(super) near: [usize; 3],
-    pub(super) t_min: Vec4,
-}
-
-impl BoxRay {
-    /// Precomputes the reciprocal direction. Zero components become ±10⁻²⁰ so that the
-    /// slab test never multiplies 0 by ∞ (a NaN would silently skip a box).
-    #[inline]
-    pub fn new(ray: &Ray, t_min: f32) -> Self {
-        let (inv, negative) = Self::reciprocal(ray.dir);
-        BoxRay {
-            origin: [Vec4::splat(ray.origin.x), Vec4::splat(ray.origin.y), Vec4::splat(ray.origin.z)],
-            inv_dir: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
-            near: [negative & 1, (negative >> 1) & 1, (negative >> 2) & 1],
-            t_min: Vec4::splat(t_min),
-        }
-    }
-
-    /// The reciprocal of `dir` as the slab test takes it, and the mask of its negative
-    /// components (bit i for axis i).
-    #[inline(always)]
-    pub(super) fn reciprocal(dir: Vec3A) -> (Vec3A, usize) {
-        let tiny = Vec3A::splat(1e-20);
-        let inv = Vec3A::select(dir.abs().cmplt(tiny), tiny.copysign(dir), dir).recip();
-        (inv, inv.cmplt(Vec3A::ZERO).bitmask() as usize)
-    }
-
-    /// Entry distances into the four child boxes and the mask of those that overlap
-    /// `(t_min, t_max)`.
-    #[inline(always)]
-    pub(super) fn enter(&self, node: &Node4, t_max: f32) -> ([f32; 4], u32) {
-        let b = &node.bounds;
-        let slab = |axis: usize| {
-            let (near, far) = (&b[self.near[axis] & 1][axis], &b[(self.near[axis] ^ 1) & 1][axis]);
-            ((*near - self.origin[axis]) * self.inv_dir[axis], (*far - self.origin[axis]) * self.inv_dir[axis])
-        };
-        let (x0, x1) = slab(0);
-        let (y0, y1) = slab(1);
-        let (z0, z1) = slab(2);
-        let near = x0.max(y0).max(z0).max(self.t_min);
-        let far = x1.min(y1).min(z1).min(Vec4::splat(t_max)) * FAR_SCALE;
-        (near.to_array(), near.cmple(far).bitmask())
     }
 }
 

@@ -15,7 +15,7 @@
 //! Packets whose rays do not agree on the sign of each direction component (so that
 //! they would enter boxes through different sides) are traced ray by ray by the caller.
 
-use super::bvh4::{BoxRay, Bvh4, FAR_SCALE, Node4, Stack, is_leaf, leaf_count, leaf_first};
+use super::bvh4::{BoxRay, Bvh4, FAR_SCALE, Node4, Stack, is_leaf, leaf_count, leaf_first, overlap};
 use crate::geometry::Ray;
 use glam::{Vec3A, Vec4};
 
@@ -72,12 +72,8 @@ impl PacketBox {
             let exit = (f0 * lo).max(f0 * hi).max(f1 * lo).max(f1 * hi);
             (entry, exit)
         };
-        let (x0, x1) = slab(0);
-        let (y0, y1) = slab(1);
-        let (z0, z1) = slab(2);
-        let near = x0.max(y0).max(z0).max(self.t_min);
-        let far = x1.min(y1).min(z1).min(Vec4::splat(t_max)) * FAR_SCALE;
-        (near.to_array(), near.cmple(far).bitmask())
+        let (x, y, z) = (slab(0), slab(1), slab(2));
+        overlap(x, y, z, self.t_min, t_max)
     }
 }
 
