@@ -79,6 +79,12 @@ fn check_rays(name: &str, triangles: &[Triangle], all: &[Ray]) {
     assert!(hits > rays / 10 && blocked == hits, "{name}: only {hits} hits of {}", all.len());
 }
 
+/// Rays from `rays`' origins towards `targets`, one each, in order: rays that hit
+/// what they aim at, beside random ones that mostly miss.
+fn aimed_at(rays: &[Ray], targets: impl Iterator<Item = Vec3A>) -> Vec<Ray> {
+    rays.iter().zip(targets).map(|(ray, target)| Ray::new(ray.origin, (target - ray.origin).normalize())).collect()
+}
+
 #[test]
 fn bvh_matches_brute_force_on_bunny_200() {
     check_mesh("bunny_200.obj", 4000, false);
@@ -124,15 +130,8 @@ fn bvh_matches_brute_force_on_a_tree_deeper_than_the_shallow_stack() {
     // Random rays, and as many aimed at a triangle's centre from a random point.
     let sphere = make::bounding_sphere(&triangles);
     let mut rays = make::random(sphere, 400, 5);
-    let aimed: Vec<Ray> = rays
-        .iter()
-        .enumerate()
-        .map(|(k, ray)| {
-            let target = triangles[k * 7919 % triangles.len()].v.iter().sum::<Vec3A>() / 3.0;
-            Ray::new(ray.origin, (target - ray.origin).normalize())
-        })
-        .collect();
-    rays.extend(aimed);
+    let centres = (0..).map(|k| triangles[k * 7919 % triangles.len()].v.iter().sum::<Vec3A>() / 3.0);
+    rays.extend(aimed_at(&rays, centres));
     check_rays("nested", &triangles, &rays);
 }
 
@@ -327,20 +326,18 @@ fn shapes_match_brute_force_with_and_without_a_tree() {
     use glam::DVec3;
     use raytracer::accel::{Shape, Shapes};
     use raytracer::geometry::Sphere;
-    // Centres and radii from a fixed 64-bit LCG: reproducible, no crate needed.
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut unit = move || {
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
     for count in [5, 300] {
+        // Centres in the unit ball and radii from the benchmark's seeded random rays
+        // (an origin each, and a direction component for the radius).
         let mut shapes = Vec::new();
-        while shapes.len() < count {
-            let center = Vec3A::new(unit(), unit(), unit()) * 2.0 - 1.0;
-            let sphere = Shape::Sphere(Sphere { center, radius: 0.05 + 0.2 * unit() });
+        for seed_ray in make::random((DVec3::ZERO, 1.0), count, 3) {
+            let sphere = Shape::Sphere(Sphere { center: seed_ray.origin, radius: 0.05 + 0.2 * seed_ray.dir.x.abs() });
             shapes.push(sphere);
             if shapes.len() % 4 == 0 {
                 shapes.push(sphere);
+            }
+            if shapes.len() >= count {
+                break;
             }
         }
         let set = Shapes::new(&shapes).unwrap();
@@ -348,15 +345,9 @@ fn shapes_match_brute_force_with_and_without_a_tree() {
         let (mut hits, mut ties) = (0, 0);
         // Random rays, and as many from the same origins aimed at a sphere's centre.
         let mut rays = make::random((DVec3::ZERO, 2.0), 1500, 7);
-        let aimed: Vec<Ray> = rays
-            .iter()
-            .zip(shapes.iter().cycle())
-            .filter_map(|(ray, shape)| match shape {
-                Shape::Sphere(s) => Some(Ray::new(ray.origin, (s.center - ray.origin).normalize())),
-                Shape::Instanced(_) => None,
-            })
-            .collect();
-        rays.extend(aimed);
+        let centres: Vec<Vec3A> =
+            shapes.iter().filter_map(|s| if let Shape::Sphere(s) = s { Some(s.center) } else { None }).collect();
+        rays.extend(aimed_at(&rays, centres.iter().copied().cycle()));
         for (i, ray) in rays.iter().enumerate() {
             let all: Vec<Option<f32>> = shapes.iter().map(|s| s.intersect(ray, 0.0, f32::INFINITY)).collect();
             let nearest = all.iter().flatten().copied().reduce(f32::min);
