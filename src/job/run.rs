@@ -71,6 +71,12 @@ impl Rendered {
         self.finish_timed().map(|(report, _)| report)
     }
 
+    /// True once the files are complete (or one failed): [`finish`](Self::finish)
+    /// returns at once.
+    pub fn is_finished(&self) -> bool {
+        self.writer.is_finished()
+    }
+
     /// [`finish`](Self::finish), and when the files were complete (the writer may
     /// have completed them while the caller rendered the next job).
     pub fn finish_timed(self) -> Result<(JobReport, Instant)> {
@@ -170,7 +176,7 @@ impl Job {
     /// The render `rendered` into `writer` done: the render time recorded, the report.
     fn started(
         &self,
-        writer: Writer,
+        mut writer: Writer,
         rendered: std::result::Result<RenderStats, Stopped>,
         done: Done,
         warnings: Vec<String>,
@@ -183,6 +189,11 @@ impl Job {
             Ok(stats) => stats,
             Err(Stopped) => return Err(writer.wait().err().unwrap_or_else(|| self.writer_stopped())),
         };
+        // Completed now, on the writer's thread, while the caller goes on: left to
+        // `finish`, a batch completed each job's files (the last rows encoded, the
+        // `fsync` and rename) only after rendering the next job, one job at a time
+        // (about 1 ms a job on 200 × 200 TGAs, 13 % of the seed lines' wall).
+        writer.close();
         let report = JobReport {
             name: self.name.clone(),
             size: (self.width, self.height),

@@ -85,7 +85,8 @@ enum Item {
 }
 
 /// [`Outputs`] on a thread of their own: [`send`](Self::send) queues a strip (waiting
-/// while `QUEUED_STRIPS` are queued), [`wait`](Self::wait) completes the files.
+/// while `QUEUED_STRIPS` are queued), [`close`](Self::close) lets the thread complete
+/// the files, [`wait`](Self::wait) waits for them.
 /// Dropped without `wait`, the thread finds the queue closed, the files incomplete,
 /// and removes their temporaries.
 pub struct Writer {
@@ -112,6 +113,20 @@ impl Writer {
     pub fn set_exr_attribute(&self, name: &str, value: ExrValue) -> std::result::Result<(), Stopped> {
         let item = Item::Attribute(name.to_string(), value);
         self.queue.as_ref().ok_or(Stopped)?.send(item).map_err(|_| Stopped)
+    }
+
+    /// Says that every strip and attribute has been sent: the thread completes the
+    /// files as soon as it has written the queued strips, while the caller goes on (a
+    /// batch renders its next job), instead of when [`wait`](Self::wait) is called.
+    /// Nothing can be sent after it.
+    pub fn close(&mut self) {
+        drop(self.queue.take());
+    }
+
+    /// True once the thread has ended: the files complete (or failed), so that
+    /// [`wait`](Self::wait) returns at once.
+    pub fn is_finished(&self) -> bool {
+        self.thread.is_finished()
     }
 
     /// Waits until every queued strip is written and the files are complete (or one

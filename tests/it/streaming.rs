@@ -214,3 +214,39 @@ fn files_written_while_rendering_are_the_bytes_of_the_whole_films_writers() {
     }
     eprintln!("{} files streamed, each the whole film's bytes at 1 and 2 threads", names.len());
 }
+
+/// A job's writer completes its files as soon as it is told that every strip has been
+/// sent ([`Writer::close`]), before anyone waits for it: a batch relies on this to
+/// complete each job's files (their last rows, `fsync` and rename) while the next
+/// jobs render. Until then the rows are in but the file is not in place.
+#[test]
+fn a_closed_writer_completes_its_files_before_it_is_waited_for() {
+    use raytracer::output::PreviewMapping;
+    use raytracer::output::stream::{LdrTarget, Outputs, Writer};
+    use std::time::{Duration, Instant};
+    let dir = scratch();
+    let path = dir.path().join("beauty.tga");
+    let passes: PassSet = [Aov::Beauty].into_iter().collect();
+    let target =
+        LdrTarget { path: path.clone(), aov: Aov::Beauty, mapping: PreviewMapping::Tonemap(Default::default()) };
+    let mut writer = Writer::spawn(Outputs::open((5, 6), passes, None, &[target]).unwrap());
+    for first_row in [0, 3] {
+        let mut film = Film::new(5, 3, passes);
+        film.planes.iter_mut().for_each(|p| p.data.fill(0.25 + first_row as f32 / 10.0));
+        writer.send(Strip { first_row, film }).unwrap();
+    }
+    // Every row is queued, but the writer cannot know that no more will come.
+    std::thread::sleep(Duration::from_millis(50));
+    assert!(!writer.is_finished() && !path.exists(), "the file was completed before the writer was closed");
+    writer.close();
+    let start = Instant::now();
+    while !writer.is_finished() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the closed writer did not complete its file");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(path.exists(), "the TGA is in place before `wait` is called");
+    writer.wait().unwrap();
+    let image = imgtool::load(&path).unwrap();
+    assert_eq!((image.width, image.height), (5, 6));
+    eprintln!("completed {:?} after close, before wait", start.elapsed());
+}
