@@ -17,8 +17,13 @@ use crate::job::Job;
 use crate::job::run::{JobReport, Trace};
 use crate::job::shared::shared_group;
 use crate::output::cleanup;
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Most jobs of a batch whose files may be completing while the next job renders:
+/// each holds a writer thread and what it has yet to write.
+const MAX_PENDING: usize = 4;
 
 /// How a batch runs its jobs.
 #[derive(Debug, Clone, Copy, Default)]
@@ -66,12 +71,15 @@ impl BatchOutcome {
 pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) -> BatchOutcome {
     let total = reporter.bar(jobs.len() as u64, "jobs");
     let mut outcome = BatchOutcome::default();
-    // A job whose render is done and whose files are being completed on its writer
-    // thread (the last EXR blocks compressed, a PNG encoded) while the next job
-    // renders. At most one: its job is settled (files waited for, summary printed)
-    // before any later job's, so messages and summaries keep the job order. With
-    // fail-fast none is kept, so that no job renders after one that failed.
-    let mut pending: Option<Pending<'_>> = None;
+    // Jobs whose render is done and whose files are being completed on their writer
+    // threads (the last EXR blocks compressed, a TGA's `fsync` and rename) while later
+    // jobs render, oldest first. They are settled (files waited for, messages and
+    // summary printed) in job order: each as soon as its files are complete, and the
+    // oldest at once when more than `MAX_PENDING` wait. So a bounce sweep's jobs,
+    // which start from one trace in well under a millisecond each, complete their
+    // files side by side instead of one after the other. With fail-fast none is kept,
+    // so that no job renders after one that failed.
+    let mut pending: VecDeque<Pending<'_>> = VecDeque::new();
     // Bounce sweeps, not for tiles (a strip each). A job whose part no earlier trace
     // made starts a group of the jobs after it that have none either, so a group whose
     // first job fails (or is found finished) before tracing is taken on by the next.
@@ -92,11 +100,11 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
     };
     for (position, (index, job)) in jobs.iter().enumerate() {
         let start = Instant::now();
-        let (notes, ready) = prologue(job);
-        // The notes are printed before this job's progress, but after the messages of
-        // the job still completing, which come first in job order.
-        if pending.is_none() {
-            notes.iter().for_each(|n| reporter.note(n));
+        let (mut notes, ready) = prologue(job);
+        // The notes are printed before this job's progress, unless earlier jobs' messages
+        // are still to come: then with this job's own, which come after theirs.
+        if pending.is_empty() {
+            std::mem::take(&mut notes).iter().for_each(|n| reporter.note(n));
         }
         let slot = slots.get_mut(position).and_then(Option::take);
         let rest = all.get(position..).unwrap_or_default();
@@ -106,21 +114,22 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         let others = rest.get(1..group).unwrap_or_default();
         let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, slot, others, later, options.task, reporter)));
         let traced = Instant::now();
-        if let Some(p) = pending.take() {
-            settle(p.complete(reporter), &mut outcome);
-            notes.iter().for_each(|n| reporter.note(n));
-        }
-        let this = Pending { index: *index, job, start, traced, begun };
-        if options.fail_fast || !this.begun.as_ref().is_ok_and(Started::is_writing) {
-            settle(this.complete(reporter), &mut outcome);
-        } else {
-            pending = Some(this);
+        let writing = begun.as_ref().is_ok_and(Started::is_writing);
+        pending.push_back(Pending { index: *index, job, start, traced, begun, notes });
+        // A job that failed or wrote nothing is settled now, after every earlier one.
+        let keep = if options.fail_fast || !writing { 0 } else { MAX_PENDING };
+        while let Some(oldest) = pending.front()
+            && (pending.len() > keep || oldest.is_finished())
+        {
+            if let Some(p) = pending.pop_front() {
+                settle(p.complete(reporter), &mut outcome);
+            }
         }
         if options.fail_fast && !outcome.failed.is_empty() {
             break;
         }
     }
-    if let Some(p) = pending.take() {
+    while let Some(p) = pending.pop_front() {
         settle(p.complete(reporter), &mut outcome);
     }
     total.finish_and_clear();
@@ -145,6 +154,8 @@ struct Pending<'j> {
     /// When its tracing ended (or it failed before tracing).
     traced: Instant,
     begun: Result<Started, (String, u8)>,
+    /// Its prologue's notes, when earlier jobs' messages were still to come.
+    notes: Vec<String>,
 }
 
 /// A job of a batch settled: what it did, and when it ended.
@@ -157,9 +168,15 @@ struct Settled<'j> {
 }
 
 impl<'j> Pending<'j> {
+    /// True when [`complete`](Self::complete) would not wait.
+    fn is_finished(&self) -> bool {
+        self.begun.as_ref().map_or(true, Started::is_finished)
+    }
+
     /// Waits for the job's files and prints its messages.
     fn complete(self, reporter: &Reporter) -> Settled<'j> {
-        let Pending { index, job, start, traced, begun } = self;
+        let Pending { index, job, start, traced, begun, notes } = self;
+        notes.iter().for_each(|n| reporter.note(n));
         let (end, outcome) = match begun.map(|started| guarded(|| complete(job, started, reporter))) {
             Ok(Ok((report, end))) => (end, Ok(report)),
             Ok(Err(e)) => (Instant::now(), Err(e)),

@@ -66,6 +66,15 @@ impl Started {
         matches!(self, Started::Writing { .. })
     }
 
+    /// True when [`finish`](Self::finish) would not wait: nothing was being written,
+    /// or the files are complete (or one failed).
+    pub fn is_finished(&self) -> bool {
+        match self {
+            Started::Done(_) => true,
+            Started::Writing { rendered, .. } => rendered.is_finished(),
+        }
+    }
+
     /// Waits for the files of `job` (this task's) and records the job as finished
     /// when `--skip-existing` asked; the report and when the files were complete.
     pub fn finish(self, job: &Job) -> Result<(TaskReport, Instant)> {

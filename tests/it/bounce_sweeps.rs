@@ -191,3 +191,43 @@ fn a_bounce_sweep_under_skip_existing_shares_its_trace_and_skips_what_is_finishe
         assert!(read("run") == read("each"), "{name} differs from the job traced on its own");
     }
 }
+
+/// A sweep longer than the batch keeps pending (its jobs complete their files side by
+/// side while later ones start from the trace): every message still comes in job
+/// order, a job's prologue note (a stale temporary removed from its own folder) just
+/// before its summary, a job failing in the middle is reported as itself, and each
+/// file is the bytes of its job traced on its own.
+#[test]
+fn a_long_sweep_completes_its_files_side_by_side_and_reports_in_job_order() {
+    let dir = scratch();
+    let late = dir.path().join("run/late");
+    std::fs::create_dir_all(&late).unwrap();
+    // Named like a temporary of a process that cannot exist, untouched for two minutes.
+    let stale = late.join(".old.tga.999999999.0.tmp");
+    std::fs::write(&stale, b"left by a killed render").unwrap();
+    let old = std::time::SystemTime::now() - std::time::Duration::from_secs(120);
+    std::fs::File::options().write(true).open(&stale).unwrap().set_modified(old).unwrap();
+    let bounces = [0, 1, 2, 3, 4, 5, 6];
+    let folders = [".", ".", ".", ".", "late", "missing", "."];
+    let out = render(dir.path(), &sweep_file(dir.path(), &bounces, &folders), "run", &[]);
+    let (stderr, code) = stderr_and_code(&out);
+    assert_eq!(code, 1, "{stderr}");
+    let status: Vec<String> = json_lines(&out.stdout).iter().map(|l| l["status"].as_str().unwrap().into()).collect();
+    assert_eq!(status, ["done", "done", "done", "done", "done", "failed", "done"], "{stderr}");
+    let starts = ["b0: ", "b1: ", "b2: ", "b3: ", "note: removed ", "b4: ", "error: job 'b5'", "b6: "];
+    let told: Vec<&str> = stderr.lines().filter_map(|l| starts.into_iter().find(|p| l.starts_with(p))).collect();
+    assert_eq!(told, starts, "{stderr}");
+    assert!(stderr.contains("one trace for it and the 6 jobs after it (bounces 0 to 6)"), "{stderr}");
+    assert!(!stale.exists(), "the stale temporary is still there");
+    let done = [0, 1, 2, 3, 4, 6];
+    let each = render(dir.path(), &sweep_file(dir.path(), &done, &[]), "each", &["--trace-each"]);
+    assert!(each.status.success(), "{}", String::from_utf8_lossy(&each.stderr));
+    for (b, folder) in bounces.iter().zip(folders).filter(|(b, _)| done.contains(*b)) {
+        for name in [format!("b{b}.exr"), format!("b{b}.tga"), format!("b{b}-reflection.png")] {
+            let read = |path: std::path::PathBuf| std::fs::read(path).unwrap();
+            let (got, want) = (dir.path().join("run").join(folder).join(&name), dir.path().join("each").join(&name));
+            assert!(read(got) == read(want), "{name} differs from the job traced on its own");
+        }
+    }
+    println!("{status:?}\n{stderr}");
+}
