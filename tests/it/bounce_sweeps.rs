@@ -194,9 +194,10 @@ fn a_bounce_sweep_under_skip_existing_shares_its_trace_and_skips_what_is_finishe
 
 /// A sweep longer than the batch keeps pending (its jobs complete their files side by
 /// side while later ones start from the trace): every message still comes in job
-/// order, a job's prologue note (a stale temporary removed from its own folder) just
-/// before its summary, a job failing in the middle is reported as itself, and each
-/// file is the bytes of its job traced on its own.
+/// order, a job's prologue note (a stale temporary removed from a folder it is the
+/// first to write into) just before its summary, a job failing in the middle (its
+/// folder, new to the batch, is missing) is reported as itself, and each file is the
+/// bytes of its job traced on its own.
 #[test]
 fn a_long_sweep_completes_its_files_side_by_side_and_reports_in_job_order() {
     let dir = scratch();
@@ -219,6 +220,10 @@ fn a_long_sweep_completes_its_files_side_by_side_and_reports_in_job_order() {
     assert_eq!(told, starts, "{stderr}");
     assert!(stderr.contains("one trace for it and the 6 jobs after it (bounces 0 to 6)"), "{stderr}");
     assert!(!stale.exists(), "the stale temporary is still there");
+    // Folders are cleaned and probed once a batch, each when a job first writes there:
+    // the folder of b5, new at b5, fails it before its files are opened.
+    assert!(stderr.contains("/missing: No such file or directory"), "{stderr}");
+    assert!(stderr.contains("error: job 'b5': ") && stderr.contains("cannot write into "), "{stderr}");
     let done = [0, 1, 2, 3, 4, 6];
     let each = render(dir.path(), &sweep_file(dir.path(), &done, &[]), "each", &["--trace-each"]);
     assert!(each.status.success(), "{}", String::from_utf8_lossy(&each.stderr));
