@@ -42,9 +42,16 @@ const BAND_ROWS: u32 = 4;
 /// with every pass and a tent filter keeps its waves to tens of megabytes.
 const WAVE_BYTES: u64 = 32 << 20;
 
-/// Most rows in a wave: small images still reach their writers in several strips,
+/// Most rows in a wave: taller images still reach their writers in several strips,
 /// which then compress while the rest renders.
 const WAVE_ROWS: u32 = 64;
+
+/// Images of at most this many rows are one wave (as far as [`WAVE_BYTES`] allows).
+/// Each wave ends by waiting for its slowest band: the four waves of a course image
+/// (200 rows) cost the seed lines 3–5 % of their wall, and in a batch the writer
+/// completes the last strip while the next job renders, so no overlap is lost. Taller
+/// images keep [`WAVE_ROWS`], so what a render holds stops growing with the height.
+const ONE_WAVE_ROWS: u32 = 256;
 
 /// What a render did, for the summary line.
 #[derive(Debug, Clone, Copy, Default)]
@@ -253,7 +260,7 @@ impl<'a> Frame<'a> {
         if self.whole {
             return (self.height / band_rows.max(1) + 1) as usize;
         }
-        wave_bands(band_bytes, band_rows, rayon::current_num_threads())
+        wave_bands(band_bytes, band_rows, rayon::current_num_threads(), self.height)
     }
 
     fn stream<E>(
@@ -321,12 +328,12 @@ pub fn stream_bytes(settings: &RenderSettings, width: u32, height: u32, spec: im
     let threads = rayon::current_num_threads();
     if one_sample_per_pixel(settings) {
         let band = film::strip_bytes(width, BAND_ROWS, &spec);
-        let rows = (BAND_ROWS as u64 * wave_bands(band, BAND_ROWS, threads) as u64).min(u64::from(height));
+        let rows = (BAND_ROWS as u64 * wave_bands(band, BAND_ROWS, threads, height) as u64).min(u64::from(height));
         return film::strip_bytes(width, 1, &spec).saturating_mul(rows);
     }
     let (halo, band_rows) = band_layout(settings);
     let band = Splats::bytes(width, &spec, band_rows + 2 * halo, band_rows);
-    let wave = wave_bands(band, band_rows, threads) as u64;
+    let wave = wave_bands(band, band_rows, threads, height) as u64;
     let window_rows = ((wave + 1) * u64::from(band_rows) + 2 * u64::from(halo)).min(u64::from(height));
     let rows = u32::try_from(window_rows).unwrap_or(u32::MAX);
     let window = Splats::bytes(width, &spec, rows, rows);
@@ -334,12 +341,17 @@ pub fn stream_bytes(settings: &RenderSettings, width: u32, height: u32, spec: im
     band.saturating_mul(2 * wave).saturating_add(window).saturating_add(strip)
 }
 
-/// Bands per wave for bands of `band_bytes` buffers each and `band_rows` rows: the
-/// fewer that [`WAVE_BYTES`] and [`WAVE_ROWS`] allow, and at least two per thread, so
-/// that every thread has work to the end of a wave.
-fn wave_bands(band_bytes: u64, band_rows: u32, threads: usize) -> usize {
+/// Bands per wave for bands of `band_bytes` buffers each and `band_rows` rows, of an
+/// image `height` rows tall: the fewer that [`WAVE_BYTES`] and [`WAVE_ROWS`] (or the
+/// whole height, up to [`ONE_WAVE_ROWS`]) allow, and at least two per thread, so that
+/// every thread has work to the end of a wave.
+fn wave_bands(band_bytes: u64, band_rows: u32, threads: usize, height: u32) -> usize {
     let by_bytes = (WAVE_BYTES / band_bytes.max(1)) as usize;
-    let by_rows = (WAVE_ROWS / band_rows.max(1)) as usize;
+    let by_rows = if height <= ONE_WAVE_ROWS {
+        height.div_ceil(band_rows.max(1)) as usize
+    } else {
+        (WAVE_ROWS / band_rows.max(1)) as usize
+    };
     by_bytes.min(by_rows).max(2 * threads)
 }
 

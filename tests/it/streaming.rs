@@ -90,8 +90,9 @@ fn spec_sets() -> Vec<FilmSpec> {
 
 #[test]
 fn streamed_strips_are_the_whole_film_for_every_sampler_filter_pass_set_and_thread_count() {
-    // Tall enough for several waves of bands at these widths.
-    let size = (23, 150);
+    // Tall enough for several waves of bands at these widths (an image of at most 256
+    // rows is one wave).
+    let size = (13, 300);
     let desc = raytracer::scene::load(&repo("scenes/course/scene4_14_faceted_gem.txt")).unwrap();
     let world = World::build(&desc, size.0, size.1).unwrap();
     let mut compared = 0;
