@@ -192,7 +192,8 @@ impl Job {
         // Completed now, on the writer's thread, while the caller goes on: left to
         // `finish`, a batch completed each job's files (the last rows encoded, the
         // `fsync` and rename) only after rendering the next job, one job at a time
-        // (about 1 ms a job on 200 × 200 TGAs, 13 % of the seed lines' wall).
+        // (about 1.3 ms a job on 200 × 200 TGAs: with the bounce sweeps' waits, 33–36 ms
+        // of the seed lines' 260–300 ms).
         writer.close();
         let report = JobReport {
             name: self.name.clone(),
