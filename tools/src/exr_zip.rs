@@ -8,6 +8,7 @@
 //! miniz_oxide at level 4, for files a few percent larger (figures in README, "EXR
 //! overhead").
 
+use flate2::write::ZlibEncoder;
 use std::io::Write as _;
 
 /// A zlib level for ZIP and ZIPS blocks, 1 (fastest) to 9 (smallest); the default is
@@ -48,17 +49,52 @@ pub(crate) fn compress(raw: &[u8], level: ZipLevel) -> Option<Vec<u8>> {
     if raw.is_empty() {
         return None;
     }
-    let level = flate2::Compression::new(u32::from(level.get()));
-    let mut encoder = flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 4), level);
-    // The predicted bytes go to the encoder a chunk at a time through one small buffer
-    // rather than a second block-sized one, zeroed and written first (assignment4: 2.5 %
-    // fewer instructions, README "EXR overhead"); the deflate stream does not depend on
-    // how its input is cut. Writing into a Vec cannot fail.
-    let mut chunk = [0u8; PREDICTED_CHUNK];
-    predicted_in_chunks(&split(raw), &mut chunk, |bytes| encoder.write_all(bytes).ok())?;
-    let compressed = encoder.finish().ok()?;
-    (compressed.len() < raw.len()).then_some(compressed)
+    SCRATCH.with_borrow_mut(|scratch| {
+        let Scratch { split, encoder } = scratch;
+        split_into(raw, split);
+        let encoder = match encoder {
+            Some((made_for, encoder)) if *made_for == level => encoder,
+            slot => {
+                let fresh = ZlibEncoder::new(Vec::new(), flate2::Compression::new(u32::from(level.get())));
+                &mut slot.insert((level, fresh)).1
+            }
+        };
+        *encoder.get_mut() = Vec::with_capacity(raw.len() / 4);
+        // The predicted bytes go to the encoder a chunk at a time through one small buffer
+        // rather than a second block-sized one, zeroed and written first (assignment4: 2.5 %
+        // fewer instructions, README "EXR overhead"). At the default level the deflate
+        // stream does not depend on how its input is cut; at some others (1, 5 and 6)
+        // zlib-rs's does, but the pieces depend only on the block, so the bytes do too.
+        // Writing into a Vec cannot fail.
+        let mut chunk = [0u8; PREDICTED_CHUNK];
+        let written = predicted_in_chunks(split, &mut chunk, |bytes| encoder.write_all(bytes).ok());
+        // Finishes this block's stream and leaves the encoder as a new one, whatever happened.
+        let compressed = encoder.reset(Vec::new()).ok();
+        if split.capacity() > KEPT_SPLIT_BYTES {
+            *split = Vec::new();
+        }
+        written?;
+        compressed.filter(|c| c.len() < raw.len())
+    })
 }
+
+/// What compressing a block needs besides its bytes, kept by each thread from block to
+/// block: made afresh for each block, the split buffer (zeroed, then overwritten) and
+/// the deflate state (allocated and cleared) were 4 % of assignment4's instructions.
+/// A reset encoder writes the bytes of a new one.
+#[derive(Default)]
+struct Scratch {
+    split: Vec<u8>,
+    encoder: Option<(ZipLevel, ZlibEncoder<Vec<u8>>)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
+
+/// Split buffers bigger than this are not kept after their block: a 4K all-pass block
+/// is 14 MB, which a thread should not hold once the file is written.
+const KEPT_SPLIT_BYTES: usize = 4 << 20;
 
 /// Bytes of predicted output handed to the encoder at a time (on the stack).
 const PREDICTED_CHUNK: usize = 16 * 1024;
@@ -90,15 +126,23 @@ fn predicted_in_chunks(split: &[u8], buffer: &mut [u8], mut sink: impl FnMut(&[u
 }
 
 /// The even bytes of `raw`, then its odd ones.
+#[cfg(test)]
 fn split(raw: &[u8]) -> Vec<u8> {
-    let mut split = vec![0u8; raw.len()];
+    let mut split = Vec::new();
+    split_into(raw, &mut split);
+    split
+}
+
+/// Makes `split` the even bytes of `raw`, then its odd ones. Every byte is written, so
+/// a reused buffer is only zeroed where it grows.
+fn split_into(raw: &[u8], split: &mut Vec<u8>) {
+    split.resize(raw.len(), 0);
     let (even, odd) = split.split_at_mut(raw.len().div_ceil(2));
     let done = split_pairs(raw, even, odd);
     // An odd length's last byte is an even one.
     for (i, &byte) in raw[2 * done..].iter().enumerate() {
         if i % 2 == 0 { even[done + i / 2] = byte } else { odd[done + i / 2] = byte }
     }
-    split
 }
 
 /// The predicted bytes `start..start + out.len()` of `split` (the split bytes): each
@@ -177,132 +221,4 @@ fn differences(_current: &[u8], _previous: &[u8], _out: &mut [u8]) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The exr crate's decompressor (zune-inflate and the inverse predictor)
-    /// reads what we write: an independent check of the format.
-    fn exr_decompresses(raw: &[u8], compressed: Vec<u8>, width: usize, lines: usize) -> Vec<u8> {
-        use exr::meta::attribute::{ChannelDescription, SampleType, Text};
-        use exr::prelude::*;
-        let channel = ChannelDescription {
-            name: Text::from("Y"),
-            sample_type: SampleType::F32,
-            quantize_linearly: false,
-            sampling: Vec2(1, 1),
-        };
-        let header = exr::meta::header::Header::new(Text::from("p"), Vec2(width, lines), smallvec_of(channel))
-            .with_encoding(Compression::ZIP16, exr::meta::BlockDescription::ScanLines, LineOrder::Increasing);
-        let bounds = IntegerBounds::new(Vec2(0, 0), Vec2(width, lines));
-        let out = Compression::ZIP16.decompress_image_section_from_le(&header, compressed, bounds, true).unwrap();
-        assert_eq!(out.len(), raw.len());
-        out
-    }
-
-    fn smallvec_of(
-        c: exr::meta::attribute::ChannelDescription,
-    ) -> exr::prelude::SmallVec<[exr::meta::attribute::ChannelDescription; 5]> {
-        let mut v = exr::prelude::SmallVec::new();
-        v.push(c);
-        v
-    }
-
-    #[test]
-    fn the_exr_crate_reads_our_zip_blocks_back() {
-        // A small block, and one the size of four channels of a 4K-wide block (983 KB),
-        // which the compressor takes in many pieces.
-        for (width, lines) in [(37, 16), (4 * 3840, 16)] {
-            reads_back(width, lines);
-        }
-    }
-
-    fn reads_back(width: usize, lines: usize) {
-        let raw: Vec<u8> = (0..width * lines).flat_map(|i| ((i % 53) as f32 * 0.125).to_le_bytes()).collect();
-        let compressed = compress(&raw, ZipLevel::DEFAULT).expect("a smooth ramp compresses");
-        assert!(compressed.len() < raw.len() / 2);
-        assert_eq!(exr_decompresses(&raw, compressed, width, lines), raw);
-    }
-
-    #[test]
-    fn every_zip_level_is_read_back_and_the_higher_ones_are_no_larger() {
-        // Noise in the low bytes over a ramp: something for the levels to differ on.
-        let (width, lines) = (640, 16);
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let raw: Vec<u8> = (0..width * lines)
-            .flat_map(|i| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                ((i / 7) as f32 * 0.01 + (state % 8) as f32 * 1e-6).to_le_bytes()
-            })
-            .collect();
-        let sizes: Vec<usize> = ZipLevel::RANGE
-            .map(|level| {
-                let compressed = compress(&raw, ZipLevel::new(level).unwrap()).expect("compressible");
-                let size = compressed.len();
-                assert_eq!(exr_decompresses(&raw, compressed, width, lines), raw, "level {level}");
-                size
-            })
-            .collect();
-        println!("block of {} bytes, levels 1-9: {sizes:?}", raw.len());
-        assert!(sizes[8] < sizes[0], "level 9 ({}) is not smaller than level 1 ({})", sizes[8], sizes[0]);
-        assert!(sizes[8] <= sizes[1] && sizes[5] <= sizes[1], "levels 6 and 9 against 2: {sizes:?}");
-        assert_eq!(ZipLevel::new(0), None);
-        assert_eq!(ZipLevel::new(10), None);
-        assert_eq!(ZipLevel::default(), ZipLevel::DEFAULT);
-    }
-
-    /// The split and predictor, written to vectorise, against their definition, for
-    /// even and odd lengths.
-    #[test]
-    fn the_predictor_is_the_formats_definition() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        for len in (0..200usize).chain([1021, 4096, 4099, PREDICTED_CHUNK + 37, 2 * PREDICTED_CHUNK]) {
-            let raw: Vec<u8> = (0..len)
-                .map(|i| {
-                    state ^= state << 13;
-                    state ^= state >> 7;
-                    state ^= state << 17;
-                    // Noise, runs of 0x00 and 0xFF, and a ramp, so that every byte value meets
-                    // every other in the differences and in the 16-byte split.
-                    match i / 37 % 3 {
-                        0 => state as u8,
-                        1 => 0xFF * (i / 5 % 2) as u8,
-                        _ => (i * 37 % 251) as u8 ^ 0x5a,
-                    }
-                })
-                .collect();
-            let split: Vec<u8> = raw.iter().step_by(2).chain(raw.iter().skip(1).step_by(2)).copied().collect();
-            let mut expected = split.clone();
-            for i in (1..len).rev() {
-                expected[i] = split[i].wrapping_sub(split[i - 1]).wrapping_add(128);
-            }
-            assert_eq!(predicted(&raw), expected, "length {len}");
-            // In pieces, as the compressor takes them, whatever their size.
-            for piece in [1, 15, 16, 17, 1000, PREDICTED_CHUNK] {
-                let mut joined = Vec::with_capacity(len);
-                let mut buffer = vec![0u8; piece];
-                predicted_in_chunks(&split, &mut buffer, |bytes| {
-                    joined.extend_from_slice(bytes);
-                    Some(())
-                });
-                assert_eq!(joined, expected, "length {len} in pieces of {piece}");
-            }
-        }
-    }
-
-    #[test]
-    fn incompressible_or_empty_blocks_are_stored_raw() {
-        let mut state = 0x9e3779b97f4a7c15u64;
-        let noise: Vec<u8> = (0..4096)
-            .map(|_| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                state as u8
-            })
-            .collect();
-        assert_eq!(compress(&noise, ZipLevel::DEFAULT), None);
-        assert_eq!(compress(&[], ZipLevel::DEFAULT), None);
-    }
-}
+mod tests;
