@@ -3,7 +3,8 @@
 //! (`render_unstreamed`: every band rendered before any is summed), the strips are
 //! the same bits for every sampler, filter and pass set, at any thread count and for
 //! any range of rows; the files a job writes while rendering are the bytes the
-//! whole-film writers give; and strips do not grow with the image's height.
+//! whole-film writers give; strips do not grow with the image's height; and a writer
+//! completes its files once closed, before it is waited for.
 
 use crate::harness::*;
 use raytracer::aov::{Aov, PassSet};
