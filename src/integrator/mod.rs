@@ -178,6 +178,10 @@ impl<'a> Integrator<'a> {
     /// [`Integrator::sample_with`] for the camera ray `ray` whose first hit, as
     /// [`World::intersect`] finds it, is `hit` (traced by the caller, e.g. in a
     /// packet with its neighbours).
+    // Inlined into its two callers: as a call, its sample came back through a copy (a
+    // `memcpy` call per camera ray) besides the call itself. One thread, callgrind:
+    // bench-seed −1.5 %, the 800 × 800 gem −1.0 % and bars −0.9 % instructions.
+    #[inline(always)]
     pub fn sample_hit(&self, ray: &Ray, hit: Option<SurfaceHit>, hints: &mut OccluderHints) -> Sample {
         // The first limit's sample as built, not copied field by field out of it.
         self.sample_hit_shared(ray, hit, hints, [self.settings.bounces]).sample
