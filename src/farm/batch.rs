@@ -17,7 +17,7 @@ use crate::job::Job;
 use crate::job::run::{JobReport, Trace};
 use crate::job::shared::shared_group;
 use crate::output::cleanup;
-use std::collections::VecDeque;
+use std::collections::{BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -86,7 +86,7 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
     let sharing = options.share_traces && options.task.tile.is_none();
     let all: Vec<&Job> = jobs.iter().map(|(_, job)| job).collect();
     let mut slots: Vec<Option<Slot>> = jobs.iter().map(|_| None).collect();
-    let mut folders_ready = Vec::new();
+    let mut folders_ready = BTreeSet::new();
     let settle = |done: Settled<'_>, outcome: &mut BatchOutcome| {
         let summary = summary_line(done.index, done.job, options.task.tile, done.start, done.end, &done.outcome);
         match done.outcome {
@@ -115,10 +115,10 @@ pub fn run(jobs: &[(usize, Job)], options: BatchOptions, reporter: &Reporter) ->
         let others = rest.get(1..group).unwrap_or_default();
         let begun = guarded(|| ready.and_then(|()| begin_in_batch(job, slot, others, later, options.task, reporter)));
         let traced = Instant::now();
-        let writing = begun.as_ref().is_ok_and(Started::is_writing);
         pending.push_back(Pending { index: *index, job, start, traced, begun, notes });
-        // A job that failed or wrote nothing is settled now, after every earlier one.
-        let keep = if options.fail_fast || !writing { 0 } else { MAX_PENDING };
+        // A job that failed or wrote nothing is finished: it is settled as soon as every
+        // earlier one is.
+        let keep = if options.fail_fast { 0 } else { MAX_PENDING };
         while let Some(oldest) = pending.front()
             && (pending.len() > keep || oldest.is_finished())
         {
@@ -225,7 +225,7 @@ fn guarded<T>(step: impl FnOnce() -> Result<T, Error>) -> Result<T, (String, u8)
 /// (the notes saying so, for the caller to print), and a missing or read-only output
 /// folder fails now, not after minutes of rendering.
 fn prologue(job: &Job) -> (Vec<String>, Result<(), Error>) {
-    prologue_once(job, &mut Vec::new())
+    prologue_once(job, &mut BTreeSet::new())
 }
 
 /// [`prologue`] for the folders not in `ready` (cleaned and probed for an earlier job
@@ -233,18 +233,25 @@ fn prologue(job: &Job) -> (Vec<String>, Result<(), Error>) {
 /// 27 jobs into one folder had cost 27 scans and probes, 2 % of the seed lines' wall.
 /// A folder that stops taking files later in the batch still fails its job before
 /// tracing, when the job opens its files.
-fn prologue_once(job: &Job, ready: &mut Vec<PathBuf>) -> (Vec<String>, Result<(), Error>) {
-    let outputs: Vec<PathBuf> =
-        job.outputs().into_iter().filter(|out| !ready.iter().any(|dir| Some(dir.as_path()) == out.parent())).collect();
+fn prologue_once(job: &Job, ready: &mut BTreeSet<PathBuf>) -> (Vec<String>, Result<(), Error>) {
+    // The first of the job's outputs in each folder not yet done: the folder's probe
+    // fails for all of them alike, so it names the first, as probing each would.
+    let mut fresh: BTreeSet<PathBuf> = BTreeSet::new();
+    let outputs: Vec<PathBuf> = job
+        .outputs()
+        .into_iter()
+        .filter(|out| {
+            let folder = out.parent().unwrap_or(Path::new("")).to_path_buf();
+            !ready.contains(&folder) && fresh.insert(folder)
+        })
+        .collect();
     let notes = cleanup::remove_stale_temporaries(&outputs, cleanup::MIN_AGE)
         .into_iter()
         .map(|removed| format!("note: removed {}, left by a render that was killed", removed.display()))
         .collect();
     let probed = outputs.iter().try_for_each(|out| check_writable(out, None));
     if probed.is_ok() {
-        ready.extend(outputs.iter().filter_map(|out| out.parent().map(Path::to_path_buf)));
-        ready.sort();
-        ready.dedup();
+        ready.append(&mut fresh);
     }
     (notes, probed)
 }

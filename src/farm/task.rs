@@ -61,11 +61,6 @@ pub enum Started {
 }
 
 impl Started {
-    /// True while files may still be being completed.
-    pub fn is_writing(&self) -> bool {
-        matches!(self, Started::Writing { .. })
-    }
-
     /// True when [`finish`](Self::finish) would not wait: nothing was being written,
     /// or the files are complete (or one failed).
     pub fn is_finished(&self) -> bool {
