@@ -240,6 +240,15 @@ impl Bvh4 {
         }
     }
 
+    /// [`Bvh4::prefetch_children`] if this tree prefetches, decided at each node visit:
+    /// for packets, where a branch per node is nothing beside the node test of 16 rays.
+    #[inline(always)]
+    pub(super) fn prefetch_children_if_prefetching(&self, node: &Node4, mask: u32, prefetch_leaf: impl Fn(u32)) {
+        if self.prefetch {
+            self.prefetch_children::<true>(node, mask, prefetch_leaf);
+        }
+    }
+
     /// Starts loading the children in `mask` while the ray goes on: inner children's
     /// two cache lines each, and each leaf child's first item through `prefetch_leaf`
     /// (on the 1M soup and slivers a third of random rays' time was the first load of

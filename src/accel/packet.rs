@@ -144,10 +144,7 @@ impl Bvh4 {
             // Leaves are tested from their parent, so `current` is always a node.
             let node = &self.nodes[current as usize];
             let (dist, mask) = packet.enter(node, t_far);
-            // A branch per node is nothing beside a packet's node test (16 rays).
-            if self.prefetches() {
-                self.prefetch_children::<true>(node, mask, |first| leaves.prefetch(first));
-            }
+            self.prefetch_children_if_prefetching(node, mask, |first| leaves.prefetch(first));
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
                 for (i, ray) in rays.get().iter().enumerate() {
@@ -209,10 +206,7 @@ impl Bvh4 {
         loop {
             let node = &self.nodes[current as usize];
             let (_, mask) = packet.enter(node, t_far);
-            // A branch per node is nothing beside a packet's node test (16 rays).
-            if self.prefetches() {
-                self.prefetch_children::<true>(node, mask, |first| leaves.prefetch(first));
-            }
+            self.prefetch_children_if_prefetching(node, mask, |first| leaves.prefetch(first));
             let leaf_mask = mask & leaf_slots(node);
             if leaf_mask != 0 {
                 for (i, ray) in rays.get().iter().enumerate() {
