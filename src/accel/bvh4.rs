@@ -16,7 +16,7 @@ pub(super) use box_ray::overlap;
 pub(super) use collapse::LeafSlots;
 use glam::Vec4;
 pub(super) use stack::Stack;
-use stack::{SHALLOW_STACK, ShallowStack, TraversalStack};
+use stack::{SHALLOW_STACK, SMALL_STACK, ShallowStack, TraversalStack};
 
 /// Top bit of a child reference: a leaf.
 const LEAF: u32 = 1 << 31;
@@ -164,12 +164,14 @@ impl Bvh4 {
 
     /// Decides whether traversal prefetches, for a tree whose leaf items take
     /// `item_bytes`: not when the tree and its items fit in [`UNPREFETCHED_MAX_BYTES`],
-    /// unless the tree is deeper than the shallow stack (the deep stack's traversal
-    /// always prefetches: a tree that deep is practically never that small, and it
-    /// saves a fourth copy of each loop).
+    /// unless the tree needs more than [`SMALL_STACK`] entries (deeper than five
+    /// levels). So the traversal without prefetches always has the small stack, whose
+    /// fewer entries to zero per ray were 0.6–1.0 % of the gem's, the bars' and the
+    /// seed lines' instructions; a tree that small and that deep is practically never
+    /// built, and the rule saves a fourth copy of each loop.
     pub(super) fn fit_prefetch(&mut self, item_bytes: usize) {
         let bytes = std::mem::size_of_val(&self.nodes[..]) + item_bytes;
-        self.prefetch = bytes > UNPREFETCHED_MAX_BYTES || self.stack_need > SHALLOW_STACK;
+        self.prefetch = bytes > UNPREFETCHED_MAX_BYTES || self.stack_need > SMALL_STACK;
     }
 
     /// True if traversal prefetches the children it enters.
@@ -182,12 +184,12 @@ impl Bvh4 {
     #[inline]
     pub fn closest(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl ClosestLeaves) -> Option<f32> {
         // The prefetch decided per tree, not per node visit: a branch on the flag in the
-        // loop cost the 1M meshes' closest-hit rays 3–5 % more instructions. A deep tree
-        // always prefetches (`fit_prefetch`).
-        match (self.stack_need <= SHALLOW_STACK, self.prefetch) {
-            (true, false) => self.closest_with::<ShallowStack<(u32, f32)>, false>(ray, t_max, leaf),
-            (true, true) => self.closest_with::<ShallowStack<(u32, f32)>, true>(ray, t_max, leaf),
-            (false, _) => self.closest_with::<Stack<(u32, f32)>, true>(ray, t_max, leaf),
+        // loop cost the 1M meshes' closest-hit rays 3–5 % more instructions. A tree
+        // deeper than the small stack holds always prefetches (`fit_prefetch`).
+        match (self.prefetch, self.stack_need <= SHALLOW_STACK) {
+            (false, _) => self.closest_with::<ShallowStack<(u32, f32), SMALL_STACK>, false>(ray, t_max, leaf),
+            (true, true) => self.closest_with::<ShallowStack<(u32, f32), SHALLOW_STACK>, true>(ray, t_max, leaf),
+            (true, false) => self.closest_with::<Stack<(u32, f32)>, true>(ray, t_max, leaf),
         }
     }
 
@@ -280,10 +282,10 @@ impl Bvh4 {
     #[inline]
     pub fn any(&self, ray: &BoxRay, t_max: f32, leaf: &mut impl AnyLeaves) -> bool {
         // As in `closest`: the prefetch decided per tree.
-        match (self.stack_need <= SHALLOW_STACK, self.prefetch) {
-            (true, false) => self.any_with::<ShallowStack<u32>, false>(ray, t_max, leaf),
-            (true, true) => self.any_with::<ShallowStack<u32>, true>(ray, t_max, leaf),
-            (false, _) => self.any_with::<Stack<u32>, true>(ray, t_max, leaf),
+        match (self.prefetch, self.stack_need <= SHALLOW_STACK) {
+            (false, _) => self.any_with::<ShallowStack<u32, SMALL_STACK>, false>(ray, t_max, leaf),
+            (true, true) => self.any_with::<ShallowStack<u32, SHALLOW_STACK>, true>(ray, t_max, leaf),
+            (true, false) => self.any_with::<Stack<u32>, true>(ray, t_max, leaf),
         }
     }
 

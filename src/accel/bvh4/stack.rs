@@ -4,11 +4,17 @@
 use super::STACK;
 use arrayvec::ArrayVec;
 
-/// The stack of shallow trees (depth ≤ 9: up to 4⁹ leaves, the course's meshes and
-/// anything to a few hundred thousand triangles): an array zeroed per ray, which for
-/// so few entries is a few stores (at 32 entries and its length, 264 bytes, the
-/// compiler made it a `memset` call) and fewer instructions than an `ArrayVec`.
+/// The stack of shallow trees (depth ≤ 9: up to 4⁹ leaves, anything to a few hundred
+/// thousand triangles): an array zeroed per ray, which for so few entries is a few
+/// stores (at 32 entries and its length, 264 bytes, the compiler made it a `memset`
+/// call) and fewer instructions than an `ArrayVec`.
 pub(super) const SHALLOW_STACK: usize = 30;
+
+/// The stack of the trees that traversal does not prefetch: they fit in the first-level
+/// cache and are at most five levels deep (`3 × depth + 1` entries; the course's meshes
+/// up to bunny_200), and zeroing 16 entries rather than [`SHALLOW_STACK`] saves half
+/// the stores per ray.
+pub(super) const SMALL_STACK: usize = 16;
 
 /// The stack of deeper trees: an `ArrayVec`, whose storage starts uninitialised.
 /// Zeroing an array of [`STACK`] entries per ray was a 1 KiB `memset`: without it the
@@ -43,16 +49,16 @@ impl<T> TraversalStack<T> for Stack<T> {
     }
 }
 
-/// A zeroed array and its length: [`SHALLOW_STACK`] entries.
-pub(super) struct ShallowStack<T> {
-    entries: [T; SHALLOW_STACK],
+/// A zeroed array of `N` entries and its length.
+pub(super) struct ShallowStack<T, const N: usize> {
+    entries: [T; N],
     len: usize,
 }
 
-impl<T: Copy + Default> TraversalStack<T> for ShallowStack<T> {
+impl<T: Copy + Default, const N: usize> TraversalStack<T> for ShallowStack<T, N> {
     #[inline(always)]
     fn empty() -> Self {
-        ShallowStack { entries: [T::default(); SHALLOW_STACK], len: 0 }
+        ShallowStack { entries: [T::default(); N], len: 0 }
     }
     #[inline(always)]
     fn push_entry(&mut self, entry: T) {
