@@ -149,7 +149,7 @@ impl Triangles {
     /// True if any triangle lies on the ray in `(t_min, t_max)`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        let mut leaves = Any { blocks: &self.blocks, pre: RayPre4::new(ray), t_min, t_max, found: None };
+        let mut leaves = Any { blocks: &self.blocks, ray, pre: None, t_min, t_max, found: None };
         self.any(ray, &mut leaves)
     }
 
@@ -162,13 +162,13 @@ impl Triangles {
     /// not depend on it.
     #[inline]
     pub fn occluded_hinted(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32) -> bool {
-        let pre = RayPre4::new(ray);
+        let mut pre = None;
         if let Some(block) = self.blocks.get(*hint as usize)
-            && block.intersect(&pre, t_min).below(t_max) != 0
+            && block.intersect(pre.insert(RayPre4::new(ray)), t_min).below(t_max) != 0
         {
             return true;
         }
-        let mut leaves = Any { blocks: &self.blocks, pre, t_min, t_max, found: None };
+        let mut leaves = Any { blocks: &self.blocks, ray, pre, t_min, t_max, found: None };
         let blocked = self.any(ray, &mut leaves);
         *hint = leaves.found.unwrap_or(u32::MAX);
         blocked
@@ -218,7 +218,14 @@ impl Triangles {
             }
             return;
         };
-        let mut leaves = PerRay::new(&rays[..n], |pre| Any { blocks: &self.blocks, pre, t_min, t_max, found: None });
+        let mut leaves = PerRay::new(&rays[..n], |pre| Any {
+            blocks: &self.blocks,
+            ray: &rays[0],
+            pre: Some(pre),
+            t_min,
+            t_max,
+            found: None,
+        });
         out[..n].fill(false);
         bvh.any_packet(
             &packet,

@@ -78,18 +78,18 @@ pub(super) struct PerRay<'r, L> {
 
 /// A leaf test that holds its ray's triangle constants.
 pub(super) trait WithPre {
-    fn pre_mut(&mut self) -> &mut RayPre4;
+    fn set_pre(&mut self, pre: RayPre4);
 }
 
 impl WithPre for Closest<'_> {
-    fn pre_mut(&mut self) -> &mut RayPre4 {
-        &mut self.pre
+    fn set_pre(&mut self, pre: RayPre4) {
+        self.pre = pre;
     }
 }
 
 impl WithPre for Any<'_> {
-    fn pre_mut(&mut self) -> &mut RayPre4 {
-        &mut self.pre
+    fn set_pre(&mut self, pre: RayPre4) {
+        self.pre = Some(pre);
     }
 }
 
@@ -106,7 +106,7 @@ impl<'r, L: WithPre> PerRay<'r, L> {
     fn leaf(&mut self, ray: usize) -> Option<&mut L> {
         let i = ray % PACKET;
         if self.ready & (1 << i) == 0 {
-            *self.leaves[i].pre_mut() = RayPre4::new(self.rays.get(i)?);
+            self.leaves[i].set_pre(RayPre4::new(self.rays.get(i)?));
             self.ready |= 1 << i;
         }
         Some(&mut self.leaves[i])
@@ -140,7 +140,14 @@ impl PacketAny for PerRay<'_, Any<'_>> {
 /// The any-hit leaf test.
 pub(super) struct Any<'a> {
     pub(super) blocks: &'a [Triangle4],
-    pub(super) pre: RayPre4,
+    /// The ray, for its triangle constants.
+    pub(super) ray: &'a Ray,
+    /// The ray's triangle constants, made at its first leaf: most shadow rays that
+    /// reach a mesh's tree pass beside its boxes (the gem's: 1.0M of 1.8M, the bars':
+    /// 2.2M of 2.7M), and making them is about 40 instructions. For closest hits the
+    /// same laziness cost more than it saved (the gem +6 %: README, "Shadow rays make
+    /// their triangle constants at their first leaf").
+    pub(super) pre: Option<RayPre4>,
     pub(super) t_min: f32,
     pub(super) t_max: f32,
     /// The block that blocked the ray, once one has.
@@ -152,11 +159,13 @@ impl AnyLeaves for Any<'_> {
     fn test(&mut self, first: u32, count: u32) -> bool {
         // A loop rather than `Iterator::position`, which the compiler kept as a call per
         // leaf (the gem's shadow rays: 1.4M calls, 148 instructions each).
-        let blocks = self.blocks.get(first as usize..(first + count) as usize).unwrap_or_default();
-        self.found = None;
+        let Any { blocks, ray, pre, t_min, t_max, found } = self;
+        let pre = pre.get_or_insert_with(|| RayPre4::new(ray));
+        let blocks = blocks.get(first as usize..(first + count) as usize).unwrap_or_default();
+        *found = None;
         for (block, index) in blocks.iter().zip(first..) {
-            if block.intersect(&self.pre, self.t_min).below(self.t_max) != 0 {
-                self.found = Some(index);
+            if block.intersect(pre, *t_min).below(*t_max) != 0 {
+                *found = Some(index);
                 return true;
             }
         }
