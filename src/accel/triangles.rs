@@ -218,6 +218,8 @@ impl Triangles {
             }
             return;
         };
+        // `PerRay` hands each ray's test its constants before its first leaf, so the
+        // ray here only fills the field.
         let mut leaves = PerRay::new(&rays[..n], |pre| Any {
             blocks: &self.blocks,
             ray: &rays[0],
