@@ -45,6 +45,16 @@ fn saturate(c: Vec3A) -> Vec3A {
     c.clamp(Vec3A::splat(-RADIANCE_CEILING), Vec3A::splat(RADIANCE_CEILING))
 }
 
+/// Where a ray met a surface, as shading sees it: the direction it arrived along, the
+/// hit, its material and the ray's depth (0 for a camera ray).
+#[derive(Clone, Copy)]
+struct Vertex<'a> {
+    d: Vec3A,
+    hit: &'a SurfaceHit,
+    material: &'a Material,
+    depth: u32,
+}
+
 /// The light a hit sends back, split into the terms the passes need; the indirect
 /// terms once per bounce limit the trace serves (zero for a limit the hit's depth
 /// has reached).
@@ -276,24 +286,18 @@ impl<'a> Integrator<'a> {
             normal: n,
             shadow: 0.0,
         };
-        self.add_direct(&mut out, d, hit, m, depth, rays);
+        let at = Vertex { d, hit, material: m, depth };
+        self.add_direct(&mut out, &at, rays);
         if depth < rays.deepest {
-            self.add_indirect(&mut out, d, hit, m, depth, weight, rays);
+            self.add_indirect(&mut out, &at, weight, rays);
         }
         out
     }
 
-    /// Diffuse and specular light from every light that reaches `hit` (and the shadow
-    /// fraction of a primary hit), seen along `d` with the shading normal `out.normal`.
-    fn add_direct<const N: usize>(
-        &self,
-        out: &mut Shaded<N>,
-        d: Vec3A,
-        hit: &SurfaceHit,
-        m: &Material,
-        depth: u32,
-        rays: &mut Tally<'_, N>,
-    ) {
+    /// Diffuse and specular light from every light that reaches the hit of `at` (and
+    /// the shadow fraction of a primary hit), with the shading normal `out.normal`.
+    fn add_direct<const N: usize>(&self, out: &mut Shaded<N>, at: &Vertex<'_>, rays: &mut Tally<'_, N>) {
+        let Vertex { d, hit, material: m, depth } = *at;
         let s = &self.settings;
         let (kd, ks): (Vec3A, Vec3A) = (m.diffuse.into(), m.specular.into());
         let n = out.normal;
@@ -337,20 +341,11 @@ impl<'a> Integrator<'a> {
         }
     }
 
-    /// The mirror reflection and the refraction of a ray arriving along `d` at `hit`
-    /// with path weight `weight`, each traced while its weight stays above the cut-off,
-    /// and kept for the limits deeper than `depth`.
-    #[allow(clippy::too_many_arguments)]
-    fn add_indirect<const N: usize>(
-        &self,
-        out: &mut Shaded<N>,
-        d: Vec3A,
-        hit: &SurfaceHit,
-        m: &Material,
-        depth: u32,
-        weight: f32,
-        rays: &mut Tally<'_, N>,
-    ) {
+    /// The mirror reflection and the refraction at `at` of a path of weight `weight`,
+    /// each traced while its weight stays above the cut-off, and kept for the limits
+    /// deeper than its depth.
+    fn add_indirect<const N: usize>(&self, out: &mut Shaded<N>, at: &Vertex<'_>, weight: f32, rays: &mut Tally<'_, N>) {
+        let Vertex { d, hit, material: m, depth } = *at;
         let s = &self.settings;
         let limits = rays.limits;
         let reflective: Vec3 = m.reflective;
