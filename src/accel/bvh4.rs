@@ -166,7 +166,7 @@ impl Bvh4 {
     /// `item_bytes`: not when the tree and its items fit in [`UNPREFETCHED_MAX_BYTES`],
     /// unless the tree needs more than [`SMALL_STACK`] entries (deeper than five
     /// levels). So the traversal without prefetches always has the small stack, whose
-    /// fewer entries to zero per ray were 0.6–1.0 % of the gem's, the bars' and the
+    /// fewer entries to zero per ray saved 0.6–1.0 % of the gem's, the bars' and the
     /// seed lines' instructions; a tree that small and that deep is practically never
     /// built, and the rule saves a fourth copy of each loop.
     pub(super) fn fit_prefetch(&mut self, item_bytes: usize) {
