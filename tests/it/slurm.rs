@@ -6,10 +6,12 @@
 //! leaves the merge cancelled.
 //!
 //! The cluster is the one `SLURM_CONF` names when it answers (`.ci/run` starts one);
-//! otherwise the test starts its own and stops it by its recorded PIDs. Without the
-//! Slurm packages it says SKIPPED, and under `CI=true` it fails instead.
+//! otherwise the test starts its own, on ports free at the time, and stops it by its
+//! recorded PIDs. Without the Slurm packages it says SKIPPED, and under `CI=true` it
+//! fails instead.
 
 use crate::harness::*;
+use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -41,7 +43,14 @@ fn cluster(scratch: &Path) -> Option<(String, Option<OwnCluster>)> {
         return None;
     }
     let dir = scratch.join("slurm");
-    let out = Command::new(repo("farm/slurm/cluster.sh")).arg("start").arg(&dir).output().expect("cluster.sh");
+    let (ctld_port, slurmd_port) = free_ports();
+    let out = Command::new(repo("farm/slurm/cluster.sh"))
+        .env("RAYTRACER_SLURMCTLD_PORT", ctld_port.to_string())
+        .env("RAYTRACER_SLURMD_PORT", slurmd_port.to_string())
+        .arg("start")
+        .arg(&dir)
+        .output()
+        .expect("cluster.sh");
     let own = OwnCluster(dir.clone());
     if !out.status.success() {
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -50,6 +59,20 @@ fn cluster(scratch: &Path) -> Option<(String, Option<OwnCluster>)> {
         return None;
     }
     Some((dir.join("slurm.conf").display().to_string(), Some(own)))
+}
+
+/// Two TCP ports that are free now. A cluster this test starts must not take the default
+/// ports (6817, 6818) while another cluster holds them, such as the one a clean-clone
+/// CI run starts beside it: its commands would then reach the other cluster's
+/// controller, and its node would answer for the other cluster's jobs.
+fn free_ports() -> (u16, u16) {
+    let port = |listener: &TcpListener| listener.local_addr().expect("local address").port();
+    // Both held until both are read, so that the two differ.
+    let (a, b) = (
+        TcpListener::bind("127.0.0.1:0").expect("a free port"),
+        TcpListener::bind("127.0.0.1:0").expect("a free port"),
+    );
+    (port(&a), port(&b))
 }
 
 /// `sbatch --parsable ARGS` in `dir`; the job id.
