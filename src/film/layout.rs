@@ -2,7 +2,6 @@
 //! in the sums of [`super::Splats`].
 
 use super::FilmSpec;
-use super::ids;
 use super::sample::Sample;
 use crate::aov::{Aov, Reconstruction};
 use glam::Vec3A;
@@ -115,12 +114,43 @@ pub(super) fn pass_values(aov: Aov, transparent: bool, s: &Sample, slot: &mut [f
         Aov::SpecularDirect => rgb(slot, s.specular_direct),
         // Filled by the adaptive sampler once the film is made.
         Aov::Samples | Aov::Noise => slot.fill(0.0),
+        // What `ids::ranked` makes of the one-entry list (id, coverage) at total weight
+        // 1 (`coverage / 1.0` is `coverage`), without its sort and division: as a call
+        // per pixel and pass it was 3 % of assignment4's CPU.
         Aov::CryptoObject | Aov::CryptoMaterial => {
-            let mut entry = [ids::IdWeight::default()];
-            if s.coverage > 0.0 {
-                entry[0] = ids::IdWeight { id: sample_id(aov, s), weight: s.coverage };
+            slot.fill(0.0);
+            if let [id, weight, ..] = slot
+                && s.coverage > 0.0
+            {
+                *id = f32::from_bits(sample_id(aov, s));
+                *weight = s.coverage;
             }
-            ids::ranked(&mut entry, 1.0, slot);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::ids;
+
+    #[test]
+    fn a_sample_ranks_its_id_as_a_list_of_one_would() {
+        let channels = Aov::CryptoObject.channels().len();
+        for coverage in [0.0f32, -0.0, 0.25, 1.0, 3.0, -1.0, f32::NAN, f32::INFINITY, f32::MIN_POSITIVE] {
+            for aov in [Aov::CryptoObject, Aov::CryptoMaterial] {
+                let s = Sample { coverage, object_id: 0x3f80_0001, material_id: 7, ..Sample::default() };
+                let mut ours = vec![f32::NAN; channels];
+                pass_values(aov, false, &s, &mut ours);
+                let mut entry = [ids::IdWeight::default()];
+                if coverage > 0.0 {
+                    entry[0] = ids::IdWeight { id: sample_id(aov, &s), weight: coverage };
+                }
+                let mut listed = vec![f32::NAN; channels];
+                ids::ranked(&mut entry, 1.0, &mut listed);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&ours), bits(&listed), "{aov:?}, coverage {coverage}");
+            }
         }
     }
 }
