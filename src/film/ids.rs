@@ -64,6 +64,23 @@ pub(super) fn ranked(list: &mut [IdWeight], total: f32, out: &mut [f32]) {
     }
 }
 
+/// What [`ranked`] writes for a pixel of one sample: its id at full `coverage` in the
+/// first level (the one-entry list at total weight 1, where `coverage / 1.0` is
+/// `coverage`), every other level `(0, 0)`; without the sort and the division, which as
+/// a call per pixel and pass were 3 % of assignment4's CPU. `id` is asked only of a
+/// sample that covers the pixel (asking every sample cost the one-sample path 0.14 %
+/// more instructions).
+#[inline(always)]
+pub(super) fn single(coverage: f32, id: impl FnOnce() -> u32, out: &mut [f32]) {
+    out.fill(0.0);
+    if let [id_bits, weight, ..] = out
+        && coverage > 0.0
+    {
+        *id_bits = f32::from_bits(id());
+        *weight = coverage;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,6 +2,7 @@
 //! in the sums of [`super::Splats`].
 
 use super::FilmSpec;
+use super::ids;
 use super::sample::Sample;
 use crate::aov::{Aov, Reconstruction};
 use glam::Vec3A;
@@ -114,25 +115,13 @@ pub(super) fn pass_values(aov: Aov, transparent: bool, s: &Sample, slot: &mut [f
         Aov::SpecularDirect => rgb(slot, s.specular_direct),
         // Filled by the adaptive sampler once the film is made.
         Aov::Samples | Aov::Noise => slot.fill(0.0),
-        // What `ids::ranked` makes of the one-entry list (id, coverage) at total weight
-        // 1 (`coverage / 1.0` is `coverage`), without its sort and division: as a call
-        // per pixel and pass it was 3 % of assignment4's CPU.
-        Aov::CryptoObject | Aov::CryptoMaterial => {
-            slot.fill(0.0);
-            if let [id, weight, ..] = slot
-                && s.coverage > 0.0
-            {
-                *id = f32::from_bits(sample_id(aov, s));
-                *weight = s.coverage;
-            }
-        }
+        Aov::CryptoObject | Aov::CryptoMaterial => ids::single(s.coverage, || sample_id(aov, s), slot),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::film::ids;
 
     #[test]
     fn a_sample_ranks_its_id_as_a_list_of_one_would() {
