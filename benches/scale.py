@@ -10,7 +10,10 @@ the Markdown tables of README's Performance section.
 Never run by CI (it needs Embree and minutes per mesh). Meshes: KIND:TRIANGLES with
 KIND one of heightfield, subdivided (of scenes/course/bunny_40k.obj), soup, thin.
 Every figure is the median of 5 timed passes of one process; a table cell gives the
-median over the rounds and the range.
+median over the rounds and the range. Hit counts are compared once more, after the
+rounds, with Embree in its watertight mode (`embree_bench --robust`, one untimed run a
+mesh): its default triangle test lets rays through shared edges of thin triangles, so
+that is the count ours should match (the last table).
 """
 
 import argparse
@@ -73,6 +76,7 @@ def main():
     # (mesh, rays kind, query, threads) -> {"ours": [...], "embree": [...]} of JSON reports
     runs = {}
     builds = {}
+    robust = {}  # (mesh, rays kind, query) -> hits of Embree's watertight mode
     for spec in args.mesh:
         name, mesh, rays = prepare(args.ours, args.dir, spec)
         for threads in args.threads:
@@ -98,6 +102,10 @@ def main():
                     ours += packed
                 for r in ours + embree:
                     print(json.dumps(r), file=sys.stderr, flush=True)
+        for r in sh([args.embree, mesh] + rays + ["--both", "--robust", "--threads", str(args.threads[0])]):
+            print(json.dumps(r), file=sys.stderr, flush=True)
+            kind = "primary" if r["rays_file"].endswith("primary.bin") else "random"
+            robust[(name, kind, r["query"])] = r["hits"]
     print("| mesh | rays, query | threads | ours Mrays/s | Embree Mrays/s | ratio | ratio by CPU time | hits ours / Embree |")
     print("|---|---|---|---|---|---|---|---|")
     for (name, kind, query, threads), by in runs.items():
@@ -122,6 +130,15 @@ def main():
         el = [r["load_seconds"] for r in by["embree"]]
         print(f"| {name} | {tri} | {threads} | {fmt(ours, 3)} | {fmt(embree, 3)} | {fmt(ratios, 2)} | {fmt(cpu, 2)} | {ob:.1f} | {eb:.1f} "
               f"| {fmt(ol, 2)} | {fmt(el, 2)} |")
+    print()
+    print("| mesh | rays, query | hits ours | Embree | Embree, watertight (`--robust`) | ours − watertight |")
+    print("|---|---|---|---|---|---|")
+    for (name, kind, query, threads), by in runs.items():
+        if threads != args.threads[0] or (name, kind, query) not in robust:
+            continue
+        ours, default, watertight = by["ours"][0]["hits"], by["embree"][0]["hits"], robust[(name, kind, query)]
+        print(f"| {name} | {kind}, {query} | {ours} | {default} | {watertight} | {ours - watertight:+d} "
+              f"({(ours - watertight) / max(watertight, 1) * 100:+.4f} %) |")
 
 
 if __name__ == "__main__":

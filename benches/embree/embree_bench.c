@@ -6,7 +6,12 @@
  *
  *   apt-get install libembree-dev
  *   cc -O2 -o embree_bench benches/embree/embree_bench.c -lembree3 -lpthread -lm
- *   ./embree_bench MESH.obj RAYS.bin... [--occluded|--both] [--threads N] [--build-threads N]
+ *   ./embree_bench MESH.obj RAYS.bin... [--occluded|--both] [--threads N] [--build-threads N] [--robust]
+ *
+ * `--robust` builds the scene with RTC_SCENE_FLAG_ROBUST, Embree's watertight mode: its
+ * default triangle test lets rays through shared edges of long thin triangles (the
+ * slivers' camera rays find 0.034 % fewer hits than ours), so hit counts are compared
+ * with this mode and speed with the default (benches/scale.py does both).
  *
  * `bvh_bytes` is what Embree allocated during rtcCommitScene and still holds after it
  * (its BVH and its triangle blocks; the vertex and index buffers are counted apart),
@@ -155,19 +160,20 @@ static int by_value(const void *a, const void *b) {
 
 /* Traces one ray file with one query and prints its JSON line. */
 static void run(RTCScene scene, const char *mesh, size_t triangles, const char *path, int occluded, int threads,
-                int build_threads, double load, double build, double build_cpu, long long bvh_bytes, long long build_peak) {
+                int build_threads, int robust, double load, double build, double build_cpu, long long bvh_bytes,
+                long long build_peak) {
     size_t n; FileRay *rays = load_rays(path, &n);
     long hits; double sum_t, seconds[5], cpu_seconds[5];
     pass(scene, rays, n, occluded, threads, &hits, &sum_t, &cpu_seconds[0]); /* warm-up */
     for (int i = 0; i < 5; i++) seconds[i] = pass(scene, rays, n, occluded, threads, &hits, &sum_t, &cpu_seconds[i]);
     double sorted[5]; memcpy(sorted, seconds, sizeof sorted); qsort(sorted, 5, sizeof(double), by_value);
     qsort(cpu_seconds, 5, sizeof(double), by_value);
-    printf("{\"tracer\":\"embree-%d.%d.%d\",\"mesh\":\"%s\",\"rays_file\":\"%s\",\"query\":\"%s\",\"triangles\":%zu,"
+    printf("{\"tracer\":\"embree-%d.%d.%d\",\"robust\":%s,\"mesh\":\"%s\",\"rays_file\":\"%s\",\"query\":\"%s\",\"triangles\":%zu,"
            "\"rays\":%zu,\"threads\":%d,\"build_threads\":%d,\"load_seconds\":%.6f,\"build_seconds\":%.6f,"
            "\"build_cpu_seconds\":%.6f,"
            "\"bvh_bytes\":%lld,\"build_peak_bytes\":%lld,\"pass_seconds\":[%.6f,%.6f,%.6f,%.6f,%.6f],"
            "\"median_seconds\":%.6f,\"median_cpu_seconds\":%.6f,\"mrays_per_second\":%.3f,\"hits\":%ld,\"sum_t\":%.6f}\n",
-           RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, mesh, path, occluded ? "occluded" : "closest",
+           RTC_VERSION_MAJOR, RTC_VERSION_MINOR, RTC_VERSION_PATCH, robust ? "true" : "false", mesh, path, occluded ? "occluded" : "closest",
            triangles, n, threads, build_threads, load, build, build_cpu, bvh_bytes, build_peak, seconds[0], seconds[1],
            seconds[2], seconds[3], seconds[4], sorted[2], cpu_seconds[2], n / sorted[2] / 1e6, hits, occluded ? 0.0 : sum_t);
     fflush(stdout);
@@ -176,14 +182,16 @@ static void run(RTCScene scene, const char *mesh, size_t triangles, const char *
 
 int main(int argc, char **argv) {
     if (argc < 3) {
-        fprintf(stderr, "usage: %s MESH.obj RAYS.bin... [--occluded|--both] [--threads N] [--build-threads N]\n", argv[0]);
+        fprintf(stderr, "usage: %s MESH.obj RAYS.bin... [--occluded|--both] [--threads N] [--build-threads N] [--robust]\n",
+                argv[0]);
         return 2;
     }
-    int occluded = 0, both = 0, threads = 2, build_threads = 1, files = 0;
+    int occluded = 0, both = 0, robust = 0, threads = 2, build_threads = 1, files = 0;
     const char *ray_files[64];
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--occluded")) occluded = 1;
         else if (!strcmp(argv[i], "--both")) both = 1;
+        else if (!strcmp(argv[i], "--robust")) robust = 1;
         else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--build-threads") && i + 1 < argc) build_threads = atoi(argv[++i]);
         else if (files < 64) ray_files[files++] = argv[i];
@@ -202,6 +210,7 @@ int main(int argc, char **argv) {
     rtcSetDeviceMemoryMonitorFunction(device, monitor, NULL);
     start = now();
     RTCScene scene = rtcNewScene(device);
+    if (robust) rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     float *v = rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.nv);
     memcpy(v, mesh.v, mesh.nv * 3 * sizeof(float));
@@ -218,8 +227,8 @@ int main(int argc, char **argv) {
     long long bvh_bytes = held - before, build_peak = peak - before;
     for (int i = 0; i < files; i++) {
         for (int q = both ? 0 : occluded; q <= (both ? 1 : occluded); q++)
-            run(scene, argv[1], mesh.nf, ray_files[i], q, threads, build_threads, load, build, build_cpu, bvh_bytes,
-                build_peak);
+            run(scene, argv[1], mesh.nf, ray_files[i], q, threads, build_threads, robust, load, build, build_cpu,
+                bvh_bytes, build_peak);
     }
     rtcReleaseScene(scene);
     rtcReleaseDevice(device);
