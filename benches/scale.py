@@ -11,9 +11,9 @@ Never run by CI (it needs Embree and minutes per mesh). Meshes: KIND:TRIANGLES w
 KIND one of heightfield, subdivided (of scenes/course/bunny_40k.obj), soup, thin.
 Every figure is the median of 5 timed passes of one process; a table cell gives the
 median over the rounds and the range. Hit counts are compared once more, after the
-rounds, with Embree in its watertight mode (`embree_bench --robust`, one untimed run a
-mesh): its default triangle test lets rays through shared edges of thin triangles, so
-that is the count ours should match (the last table).
+rounds, with Embree in its watertight mode (`embree_bench --robust`, one run a mesh
+whose times are not used): its default triangle test lets rays through shared edges of
+thin triangles, so that is the count ours should match (the last table).
 """
 
 import argparse
