@@ -21,7 +21,7 @@ import argparse
 import statistics
 import sys
 
-from scale import fmt, prepare, sh
+from scale import fmt, prepare, ray_kind, sh
 
 
 def main():
@@ -50,7 +50,7 @@ def main():
                 cmd = [binary, "bench", "rays", "--mesh", mesh] + sum((["--rays", r] for r in rays), [])
                 cmd += ["--both", "--threads", str(args.threads), "--passes", str(args.passes), "--json"]
                 for r in sh(cmd):
-                    kind = "primary" if r["rays_file"].endswith("primary.bin") else "random"
+                    kind = ray_kind(r)
                     key = (kind, r["query"])
                     speed.setdefault(key, {}).setdefault(name, []).append(r["rays"] / r[seconds] / 1e6)
                     answers.setdefault(key, set()).add((r["hits"], f"{r['sum_t']:.6f}"))

@@ -50,6 +50,11 @@ def prepare(ours, directory, spec):
     return name, mesh, rays
 
 
+def ray_kind(report):
+    """"primary" or "random": which of `prepare`'s two ray files a JSON report traced."""
+    return "primary" if report["rays_file"].endswith("primary.bin") else "random"
+
+
 def spread(values):
     med = statistics.median(values)
     return med, min(values), max(values)
@@ -88,7 +93,7 @@ def main():
                 for tracer, reports in (("ours", ours), ("embree", embree)):
                     builds.setdefault((name, threads), {}).setdefault(tracer, []).append(reports[0])
                     for r in reports:
-                        kind = "primary" if r["rays_file"].endswith("primary.bin") else "random"
+                        kind = ray_kind(r)
                         key = (name, kind, r["query"], threads)
                         runs.setdefault(key, {}).setdefault(tracer, []).append(r)
                 if args.packets:
@@ -104,7 +109,7 @@ def main():
                     print(json.dumps(r), file=sys.stderr, flush=True)
         for r in sh([args.embree, mesh] + rays + ["--both", "--robust", "--threads", str(args.threads[0])]):
             print(json.dumps(r), file=sys.stderr, flush=True)
-            kind = "primary" if r["rays_file"].endswith("primary.bin") else "random"
+            kind = ray_kind(r)
             robust[(name, kind, r["query"])] = r["hits"]
     print("| mesh | rays, query | threads | ours Mrays/s | Embree Mrays/s | ratio | ratio by CPU time | hits ours / Embree |")
     print("|---|---|---|---|---|---|---|---|")
