@@ -11,7 +11,7 @@ FUNCTION is matched against the end of the demangled name (callgrind's `fn=`, e.
 recursive call's copy); a
 function the compiler inlined has no instructions of its own, so name the caller it went
 into (`Triangles::closest` holds the BVH traversal and the leaf tests). Per call is the
-count over the number of times the function's first instruction ran. Lines that ran
+count over the calls callgrind recorded into the function. Lines that ran
 fewer than --min times a call are left out. Why: callgrind_annotate gives a function's
 instructions by source line, and with everything inlined into one function the lines
 are stdarch's intrinsics, not the loop they sit in; per instruction the set-up, the node
@@ -32,9 +32,11 @@ NAMED = re.compile(r"c?fn=\((\d+)\)(?: (.*))?")
 
 
 def per_instruction(profile, pattern):
-    """{address: instructions} of the functions whose name ends with `pattern`."""
-    names, counts = {}, collections.Counter()
-    current, last, after_call = None, 0, False
+    """({address: instructions}, calls) of the functions whose name ends with `pattern`:
+    calls as callgrind counted them at their call sites, which unlike the count of the
+    lowest address does not assume the entry is the function's first instruction."""
+    names, counts, calls = {}, collections.Counter(), 0
+    current, callee, last, after_call = None, None, 0, False
     with open(profile) as lines:
         for line in lines:
             line = line.rstrip("\n")
@@ -42,11 +44,16 @@ def per_instruction(profile, pattern):
                 m = NAMED.match(line)
                 if m and m.group(2):
                     names[m.group(1)] = m.group(2)
-                if line.startswith("fn=") and m:
-                    current = names.get(m.group(1))
+                if m:
+                    if line.startswith("fn="):
+                        current = names.get(m.group(1))
+                    else:
+                        callee = names.get(m.group(1))
                 continue
             if line.startswith("calls="):
                 after_call = True  # the next cost line is the call's inclusive cost
+                if callee and callee.endswith(pattern):
+                    calls += int(line.split("=", 1)[1].split()[0])
                 continue
             fields = line.split()
             if len(fields) < 3 or not (fields[0][0] in "+-*" or fields[0].startswith("0x")):
@@ -60,7 +67,7 @@ def per_instruction(profile, pattern):
                 continue
             if current and current.endswith(pattern):
                 counts[address] += int(fields[2])
-    return counts
+    return counts, calls
 
 
 def main():
@@ -76,14 +83,14 @@ def main():
         subprocess.run(["valgrind", "--tool=callgrind", "--dump-instr=yes", f"--callgrind-out-file={profile}",
                         binary, "render", args.jobs, "--out-dir", os.path.join(scratch, "out"), "--threads", "1",
                         "--quiet"], check=True, capture_output=True)
-        counts = per_instruction(profile, args.function)
+        counts, calls = per_instruction(profile, args.function)
     if not counts:
         raise SystemExit(f"no instructions of a function named like {args.function!r}")
     low, high = min(counts), max(counts)
     listing = subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-C", f"--start-address={low}",
                               f"--stop-address={high + 16}", binary], check=True, capture_output=True,
                              text=True).stdout
-    calls = max(counts[low], 1)
+    calls = max(calls, 1)
     total = sum(counts.values())
     print(f"{args.function}: {total:,} instructions, {calls:,} calls, {total / calls:.1f} a call")
     for line in listing.splitlines():
