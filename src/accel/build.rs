@@ -198,20 +198,32 @@ impl Extent {
 /// Builds a tree over `boxes`; returns it (`None` when there is nothing to build)
 /// and the order in which the caller must store its items. The boxes are reordered in
 /// place, which is why they are taken: a copy of 10M would be 320 MB of fresh pages.
-pub(super) fn build(mut boxes: Vec<Aabb>, costs: &Costs) -> (Option<Tree>, Vec<u32>) {
+///
+/// With `owners`, box `i` is one of several references to primitive `owners[i]`
+/// (`triangles::split`), and a leaf takes items for its distinct primitives only: the
+/// caller stores each once.
+pub(super) fn build(mut boxes: Vec<Aabb>, owners: Option<&[u32]>, costs: &Costs) -> (Option<Tree>, Vec<u32>) {
     let mut ids: Vec<u32> = (0..boxes.len() as u32).collect();
     let extent = Extent::of(&boxes);
     let items = Items { boxes: &mut boxes, ids: &mut ids };
     let mut bins = Bins::EMPTY;
-    let tree = (items.len() > 0).then(|| subtree(items, 0, 0, costs, extent, &mut bins));
+    let tree = (items.len() > 0).then(|| subtree(items, 0, 0, (costs, owners), extent, &mut bins));
     (tree, ids)
 }
 
 /// The tree over `items` (whose extent is `extent`), stored from `offset` on. Each
 /// split's partition measures both sides' centroid boxes and its bins give their boxes,
 /// so no node scans its items twice.
-/// `bins` is scratch for the binning, handed down to the subtrees built on this thread.
-fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, extent: Extent, bins: &mut Bins) -> Tree {
+/// `bins` is scratch for the binning, handed down to the subtrees built on this thread;
+/// `owners` as in [`build`].
+fn subtree(
+    mut items: Items<'_>,
+    offset: u32,
+    depth: usize,
+    (costs, owners): (&Costs, Option<&[u32]>),
+    extent: Extent,
+    bins: &mut Bins,
+) -> Tree {
     let Extent { bounds, centroids } = extent;
     let split = if depth < SAH_DEPTH { sah_split(&mut items, &bounds, &centroids, costs, bins) } else { None };
     let (mid, left_extent, right_extent) = match split {
@@ -219,7 +231,8 @@ fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, exten
         // The SAH preferred a leaf, or no plane separated the centroids.
         None if items.len() <= costs.max_leaf => {
             let count = items.len() as u32;
-            return Tree::Leaf { bounds, first: offset, count, items: count.div_ceil(costs.width as u32) };
+            let stored = owners.map_or(count, |owners| distinct_owners(items.ids, owners));
+            return Tree::Leaf { bounds, first: offset, count, items: stored.div_ceil(costs.width as u32) };
         }
         None => {
             let mid = median_split(&mut items, &centroids);
@@ -230,19 +243,26 @@ fn subtree(mut items: Items<'_>, offset: u32, depth: usize, costs: &Costs, exten
     let right_offset = offset + mid as u32;
     let children = if left.len() + right.len() >= PARALLEL_SUBTREE {
         rayon::join(
-            || subtree(left, offset, depth + 1, costs, left_extent, bins),
+            || subtree(left, offset, depth + 1, (costs, owners), left_extent, bins),
             || {
                 let mut own_bins = Bins::EMPTY;
-                subtree(right, right_offset, depth + 1, costs, right_extent, &mut own_bins)
+                subtree(right, right_offset, depth + 1, (costs, owners), right_extent, &mut own_bins)
             },
         )
     } else {
         (
-            subtree(left, offset, depth + 1, costs, left_extent, bins),
-            subtree(right, right_offset, depth + 1, costs, right_extent, bins),
+            subtree(left, offset, depth + 1, (costs, owners), left_extent, bins),
+            subtree(right, right_offset, depth + 1, (costs, owners), right_extent, bins),
         )
     };
     Tree::inner(bounds, [children.0, children.1])
+}
+
+/// How many different primitives the references `ids` (a leaf's, at most
+/// `max_leaf`: quadratic is cheapest) belong to.
+fn distinct_owners(ids: &[u32], owners: &[u32]) -> u32 {
+    let owner = |id: &u32| owners.get(*id as usize);
+    ids.iter().enumerate().filter(|&(i, id)| !ids[..i].iter().any(|other| owner(other) == owner(id))).count() as u32
 }
 
 /// Partitions `items` by the cheapest binned-SAH split and returns the split point and

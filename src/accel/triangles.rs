@@ -10,12 +10,15 @@ use super::build::Costs;
 use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
 use super::packet::{BoxRays, PACKET, PacketBox};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
+use arrayvec::ArrayVec;
 use leaves::{Any, Closest, PerRay};
 use pack::{Lanes, pack_blocks};
 use rayon::prelude::*;
+use split::Splits;
 
 mod leaves;
 mod pack;
+mod split;
 
 /// Up to this many blocks are scanned one by one: a tree costs more than it saves.
 const LINEAR_MAX_BLOCKS: usize = 2;
@@ -39,6 +42,26 @@ const CACHED_COSTS: Costs = Costs { traversal: 0.7, ..COSTS };
 /// node visit at 0.7 of a block test rather than 1).
 pub const CACHED_MAX_TRIANGLES: usize = 16 * 1024;
 
+/// Meshes of at most this many triangles are also built over pieces of their
+/// triangles ([`SPLITS`]), and the cheapest tree is kept: building five trees costs
+/// little this small.
+pub const SPLIT_MAX_TRIANGLES: usize = 4096;
+
+/// The cuts tried on small meshes. Chosen on the course's meshes by the SAH and by
+/// counted instructions (README, *Small meshes are cut*): the gem takes the third
+/// (3.1 % fewer instructions at 300 × 300), the transparent bars the first (5.9 %);
+/// finer cuts were never the cheapest.
+const SPLITS: [Splits; 4] = [
+    Splits { pieces: 2, level: 2, slack: 0.0 },
+    Splits { pieces: 4, level: 2, slack: 0.0 },
+    Splits { pieces: 4, level: 3, slack: 8.0 },
+    Splits { pieces: 4, level: 3, slack: 0.0 },
+];
+
+/// A tree must be this much cheaper by the SAH to be kept over the tree of whole
+/// triangles (whose blocks are fewer).
+const SPLIT_GAIN: f32 = 0.99;
+
 /// The nearest triangle hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleSlotHit {
@@ -55,6 +78,10 @@ pub struct Triangles {
     /// Slot → index in the input; `u32::MAX` for the padding lanes.
     sources: Vec<u32>,
     bvh: Option<Bvh4>,
+    /// True if the tree was built over pieces of the triangles ([`SPLITS`]).
+    cut: bool,
+    /// The input's triangles (a cut triangle may have several slots).
+    count: usize,
 }
 
 impl Triangles {
@@ -65,20 +92,63 @@ impl Triangles {
             let slots = triangles.len().div_ceil(4) * 4;
             let sources: Vec<u32> =
                 (0..slots as u32).map(|s| if (s as usize) < triangles.len() { s } else { u32::MAX }).collect();
-            return Ok(Triangles { blocks: pack_blocks(triangles, &sources), sources, bvh: None });
+            return Ok(Triangles {
+                blocks: pack_blocks(triangles, &sources),
+                sources,
+                bvh: None,
+                cut: false,
+                count: triangles.len(),
+            });
         }
-        let bounds: Vec<Aabb> = triangles.par_iter().map(Triangle::bounds).collect();
         let costs = if triangles.len() <= CACHED_MAX_TRIANGLES { &CACHED_COSTS } else { &COSTS };
-        let plan = Bvh4::plan(bounds, costs)?;
+        let (mut bvh, mut sources) = Self::tree(triangles, None, costs)?;
+        let mut cut = false;
+        if triangles.len() <= SPLIT_MAX_TRIANGLES {
+            let mut price = bvh.sah_cost(costs.traversal) * SPLIT_GAIN;
+            for splits in &SPLITS {
+                let (candidate, candidate_sources) = Self::tree(triangles, Some(splits), costs)?;
+                let candidate_price = candidate.sah_cost(costs.traversal);
+                if candidate_price < price {
+                    (bvh, sources, cut, price) = (candidate, candidate_sources, true, candidate_price);
+                }
+            }
+        }
+        let blocks = pack_blocks(triangles, &sources);
+        bvh.fit_prefetch(std::mem::size_of_val(&blocks[..]));
+        Ok(Triangles { blocks, sources, bvh: Some(bvh), cut, count: triangles.len() })
+    }
+
+    /// The tree over `triangles`, whole or cut by `splits`, and its lanes' input
+    /// indices (a triangle once per leaf it has pieces in).
+    fn tree(triangles: &[Triangle], splits: Option<&Splits>, costs: &Costs) -> Result<(Bvh4, Vec<u32>), TooLarge> {
+        let (bounds, owners) = match splits {
+            Some(splits) => {
+                let (bounds, owners) = split::pieces(triangles, splits);
+                (bounds, Some(owners))
+            }
+            None => (triangles.par_iter().map(Triangle::bounds).collect(), None),
+        };
+        let plan = Bvh4::plan_references(bounds, owners.as_deref(), costs)?;
         let mut sources = vec![u32::MAX; plan.items() * 4];
-        let mut bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
-            for (block, chunk) in lanes.chunks_exact_mut(4).zip(ids.chunks(4)) {
+        let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
+            // A leaf holds at most `MAX_LEAF_ITEMS` blocks of four: room for every distinct
+            // triangle, which is what the build made room for.
+            let mut distinct = ArrayVec::<u32, 64>::new();
+            match &owners {
+                Some(owners) => {
+                    for source in ids.iter().filter_map(|&id| owners.get(id as usize)) {
+                        if !distinct.contains(source) {
+                            let _ = distinct.try_push(*source);
+                        }
+                    }
+                }
+                None => distinct.extend(ids.iter().copied().take(distinct.capacity())),
+            }
+            for (block, chunk) in lanes.chunks_exact_mut(4).zip(distinct.chunks(4)) {
                 block[..chunk.len()].copy_from_slice(chunk);
             }
         })?;
-        let blocks = pack_blocks(triangles, &sources);
-        bvh.fit_prefetch(std::mem::size_of_val(&blocks[..]));
-        Ok(Triangles { blocks, sources, bvh: Some(bvh) })
+        Ok((bvh, sources))
     }
 
     /// True if there is no triangle.
@@ -86,9 +156,21 @@ impl Triangles {
         self.blocks.is_empty()
     }
 
-    /// Number of slots (four per block, padding included).
+    /// Number of input triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.count
+    }
+
+    /// Number of slots (four per block, padding included; a triangle of a cut mesh
+    /// may have several).
     pub fn slots(&self) -> usize {
         self.sources.len()
+    }
+
+    /// True if the tree was built over pieces of the triangles: a small mesh whose
+    /// tree the SAH prices cheaper so (`SPLIT_MAX_TRIANGLES`). The hits are the same.
+    pub fn is_cut(&self) -> bool {
+        self.cut
     }
 
     /// True if a BVH is used.

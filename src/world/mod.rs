@@ -149,8 +149,7 @@ impl World {
 
     /// Number of bounded primitives (triangles and spheres).
     pub fn primitive_count(&self) -> usize {
-        let padding = (0..self.triangles.slots() as u32).filter(|&s| self.triangles.source(s) == u32::MAX).count();
-        self.triangles.slots() - padding + self.shapes.len()
+        self.triangles.triangle_count() + self.shapes.len()
     }
 
     /// Number of planes.
@@ -270,7 +269,14 @@ impl World {
 
     /// Number of primitives marked as bounding a closed volume that holds no light.
     pub fn enclosing_primitive_count(&self) -> usize {
-        self.triangle_info.iter().chain(&self.shape_info).filter(|i| i.enclosure != 0.0).count()
+        // A cut triangle has several slots: counted once.
+        let mut closed = vec![false; self.triangles.triangle_count()];
+        for (slot, info) in self.triangle_info.iter().enumerate() {
+            if let Some(closed) = closed.get_mut(self.triangles.source(slot as u32) as usize) {
+                *closed |= info.enclosure != 0.0;
+            }
+        }
+        closed.iter().filter(|&&c| c).count() + self.shape_info.iter().filter(|i| i.enclosure != 0.0).count()
     }
 
     /// [`World::occluded`] with a per-light hint of the triangle block that blocked the

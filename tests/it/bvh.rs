@@ -4,7 +4,7 @@
 //! same triangle too.
 
 use crate::harness::*;
-use glam::Vec3A;
+use glam::{Affine3A, Vec3, Vec3A};
 use raytracer::accel::{CACHED_MAX_TRIANGLES, Triangles};
 use raytracer::commands::bench::mesh::{self, MeshKind};
 use raytracer::commands::bench::{make, trace};
@@ -112,6 +112,38 @@ fn bvh_matches_brute_force_on_generated_meshes() {
     }
 }
 
+/// Small meshes whose triangles lie across their boxes are built over pieces of them
+/// (`accel::SPLIT_MAX_TRIANGLES`): the course's transparent bars (three rotated boxes)
+/// and its gem. The same hits as brute force, nearest triangle included.
+#[test]
+fn bvh_over_cut_triangles_matches_brute_force() {
+    let cube = trace::load_triangles(&repo("scenes/course/cube.obj")).unwrap();
+    // scene4_06_transparentBars.txt's three bars, in its order of transforms.
+    let bars: Vec<Triangle> = [(60.0f32, 1.0f32), (-60.0, 0.0), (180.0, -1.0)]
+        .into_iter()
+        .flat_map(|(z_degrees, z)| {
+            let to_world = Affine3A::from_rotation_x(90f32.to_radians())
+                * Affine3A::from_rotation_z(z_degrees.to_radians())
+                * Affine3A::from_translation(Vec3::new(0.0, 0.0, z))
+                * Affine3A::from_scale(Vec3::new(2.2, 0.5, 0.35));
+            cube.iter().map(move |t| Triangle { v: t.v.map(|v| to_world.transform_point3a(v)) })
+        })
+        .collect();
+    let gem = trace::load_triangles(&repo("scenes/course/diamond.obj")).unwrap();
+    for (name, triangles) in [("bars", bars), ("gem", gem)] {
+        assert!(Triangles::new(&triangles).unwrap().is_cut(), "{name}: the SAH kept whole triangles");
+        check_triangles(name, &triangles, 3000);
+        // Rays from inside, as the refracted rays of these scenes are.
+        let sphere = make::bounding_sphere(&triangles);
+        let centre = triangles.iter().map(|t| (t.v[0] + t.v[1] + t.v[2]) / 3.0).sum::<Vec3A>() / triangles.len() as f32;
+        let inside: Vec<Ray> = make::random(sphere, 2000, 5)
+            .iter()
+            .map(|r| Ray::new(centre + (r.origin - centre) * 1e-3, r.dir))
+            .collect();
+        check_rays(&format!("{name} from inside"), &triangles, &inside);
+    }
+}
+
 #[test]
 fn bvh_matches_brute_force_on_a_tree_deeper_than_the_shallow_stack() {
     // Triangles whose boxes nest (each holds the one before): the SAH peels off one
@@ -160,7 +192,8 @@ fn bench_commands_generate_and_trace_a_mesh() {
 #[test]
 fn bvh_matches_a_linear_scan_of_its_own_slots() {
     // The tie rule (nearest, then first in the input) makes the triangle itself
-    // independent of the traversal and of the build: scanning the slots finds it too.
+    // independent of the traversal and of the build: scanning the slots finds it too
+    // (in a cut mesh a triangle may have several slots, so compared by input index).
     let triangles = trace::load_triangles(&repo("scenes/course/bunny_1k.obj")).unwrap();
     let sphere = make::bounding_sphere(&triangles);
     let set = Triangles::new(&triangles).unwrap();
@@ -176,8 +209,8 @@ fn bvh_matches_a_linear_scan_of_its_own_slots() {
                 best = Some((hit.t, *slot));
             }
         }
-        let found = set.closest(&ray, 0.0, f32::INFINITY).map(|f| (f.hit.t, f.slot));
-        assert_eq!(best, found, "{ray:?}");
+        let found = set.closest(&ray, 0.0, f32::INFINITY).map(|f| (f.hit.t, set.source(f.slot)));
+        assert_eq!(best.map(|(t, slot)| (t, set.source(slot))), found, "{ray:?}");
     }
 }
 

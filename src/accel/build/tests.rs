@@ -23,7 +23,7 @@ fn walk(tree: &Tree, depth: usize, leaves: &mut Vec<(u32, u32)>) -> usize {
 fn every_primitive_lands_in_exactly_one_leaf() {
     let bounds: Vec<Aabb> =
         (0..10_000).map(|i| unit_box(Vec3A::new((i % 10) as f32, (i / 10 % 10) as f32, (i / 100) as f32))).collect();
-    let (tree, order) = build(bounds.clone(), &COSTS);
+    let (tree, order) = build(bounds.clone(), None, &COSTS);
     let mut sorted = order.clone();
     sorted.sort_unstable();
     assert_eq!(sorted, (0..10_000).collect::<Vec<u32>>());
@@ -43,7 +43,7 @@ fn every_primitive_lands_in_exactly_one_leaf() {
 fn identical_boxes_still_build_a_shallow_tree() {
     let bounds = vec![unit_box(Vec3A::ZERO); 5000];
     let mut leaves = Vec::new();
-    let depth = walk(&build(bounds.clone(), &COSTS).0.unwrap(), 1, &mut leaves);
+    let depth = walk(&build(bounds.clone(), None, &COSTS).0.unwrap(), 1, &mut leaves);
     assert!(depth < 16, "depth {depth}");
 }
 
@@ -57,9 +57,9 @@ fn nested_boxes_keep_the_depth_bounded() {
         })
         .collect();
     let mut leaves = Vec::new();
-    let depth = walk(&build(bounds.clone(), &COSTS).0.unwrap(), 1, &mut leaves);
+    let depth = walk(&build(bounds.clone(), None, &COSTS).0.unwrap(), 1, &mut leaves);
     assert!(depth <= SAH_DEPTH + 13, "depth {depth}");
-    assert!(build(Vec::new(), &COSTS).0.is_none());
+    assert!(build(Vec::new(), None, &COSTS).0.is_none());
 }
 
 #[test]
@@ -123,7 +123,7 @@ fn every_node_box_is_the_union_of_its_items_boxes() {
         })
         .collect();
     for (name, boxes) in [("grid", grid), ("soup", soup)] {
-        let (tree, order) = build(boxes.clone(), &COSTS);
+        let (tree, order) = build(boxes.clone(), None, &COSTS);
         let tree = tree.unwrap();
         assert_eq!(check_boxes(&tree, &boxes, &order), (0, boxes.len() as u32), "{name}");
     }

@@ -4,7 +4,7 @@
 //! [`Tree::items`]), so each one fills its own part of the arrays on any thread and
 //! the layout does not depend on the thread count.
 
-use super::{COUNT_BITS, LEAF, MAX_ITEMS, MAX_LEAF_ITEMS, Node4, STACK, TooLarge};
+use super::{COUNT_BITS, LEAF, MAX_ITEMS, MAX_LEAF_ITEMS, Node4, STACK, TooLarge, is_leaf, leaf_count};
 use crate::accel::build::{Costs, Tree, build};
 use crate::accel::bvh4::Bvh4;
 use crate::geometry::Aabb;
@@ -37,9 +37,20 @@ impl Bvh4 {
     /// Builds the binary tree over `bounds` priced by `costs`; a leaf of `n`
     /// primitives takes `⌈n / costs.width⌉` items.
     pub(in crate::accel) fn plan(bounds: Vec<Aabb>, costs: &Costs) -> Result<Plan, TooLarge> {
+        Self::plan_references(bounds, None, costs)
+    }
+
+    /// [`Bvh4::plan`] over references: box `i` covers part of primitive `owners[i]`
+    /// (all of it with `None`), and a leaf takes `⌈distinct primitives / costs.width⌉`
+    /// items, whose primitives its `leaf` callback stores once each.
+    pub(in crate::accel) fn plan_references(
+        bounds: Vec<Aabb>,
+        owners: Option<&[u32]>,
+        costs: &Costs,
+    ) -> Result<Plan, TooLarge> {
         // A leaf of `max_leaf` primitives must fit in one leaf reference.
         assert!(costs.max_leaf.div_ceil(costs.width) <= MAX_LEAF_ITEMS as usize, "leaf too large for its reference");
-        let (tree, order) = build(bounds, costs);
+        let (tree, order) = build(bounds, owners, costs);
         if tree.as_ref().is_some_and(|tree| tree.items() > MAX_ITEMS) {
             return Err(TooLarge);
         }
@@ -79,6 +90,39 @@ impl Plan {
         }
         Ok(bvh)
     }
+}
+
+impl Bvh4 {
+    /// The tree's surface-area-heuristic price: the node visits and leaf items a ray
+    /// entering the root box from a uniformly random direction and place expects,
+    /// a node visit counted as `traversal` items. What [`crate::accel::Triangles`]
+    /// compares to choose between trees built over the same primitives.
+    pub(in crate::accel) fn sah_cost(&self, traversal: f32) -> f32 {
+        let child_box = |node: &Node4, slot: usize| Aabb {
+            min: glam::Vec3A::new(node.bounds[0][0][slot], node.bounds[0][1][slot], node.bounds[0][2][slot]),
+            max: glam::Vec3A::new(node.bounds[1][0][slot], node.bounds[1][1][slot], node.bounds[1][2][slot]),
+        };
+        let root = self.nodes.first().map_or(Aabb::EMPTY, |root| {
+            used_slots(root).fold(Aabb::EMPTY, |bounds, slot| bounds.union(child_box(root, slot)))
+        });
+        let children: f32 = self
+            .nodes
+            .iter()
+            .flat_map(|node| used_slots(node).map(move |slot| (node, slot)))
+            .map(|(node, slot)| {
+                let reference = node.child[slot];
+                let price = if is_leaf(reference) { leaf_count(reference) as f32 } else { traversal };
+                child_box(node, slot).half_area() * price
+            })
+            .sum();
+        let area = root.half_area();
+        if area > 0.0 { traversal + children / area } else { traversal }
+    }
+}
+
+/// The slots of `node` that hold a child.
+fn used_slots(node: &Node4) -> impl Iterator<Item = usize> + '_ {
+    (0..4).filter(|&slot| node.used(slot))
 }
 
 /// The reference to a leaf of `items` items starting at item `first`.

@@ -81,7 +81,7 @@ fn the_parallel_layout_is_the_serial_depth_first_one_on_any_thread_count() {
         (Costs { width: 4, traversal: 1.0, max_leaf: 8 }, 37),
     ] {
         let bounds = boxes(n, n as u64);
-        let (tree, order) = build(bounds.clone(), &costs);
+        let (tree, order) = build(bounds.clone(), None, &costs);
         let tree = tree.expect("a tree");
         let mut nodes = vec![Node4::EMPTY];
         let mut items = Vec::new();
