@@ -43,19 +43,20 @@ const CACHED_COSTS: Costs = Costs { traversal: 0.7, ..COSTS };
 pub const CACHED_MAX_TRIANGLES: usize = 16 * 1024;
 
 /// Meshes of at most this many triangles are also built over pieces of their
-/// triangles ([`SPLITS`]), and the cheapest tree is kept: building five trees costs
-/// little this small.
+/// triangles ([`SPLITS`]), and the tree the SAH prices cheapest is kept: up to four
+/// builds cost little this small (a few milliseconds at the most), and a cut that cuts
+/// nothing is not built.
 pub const SPLIT_MAX_TRIANGLES: usize = 4096;
 
-/// The cuts tried on small meshes. Chosen on the course's meshes by the SAH and by
-/// counted instructions (README, *Small meshes are cut*): the gem takes the third
-/// (3.1 % fewer instructions at 300 × 300), the transparent bars the first (5.9 %);
-/// finer cuts were never the cheapest.
-const SPLITS: [Splits; 4] = [
+/// The cuts tried on small meshes (README, *What is built*). Of the course's 50 scenes
+/// the SAH cuts three: the transparent bars by the first (5.9 % fewer instructions at
+/// 300 × 300), `scene4_10` by the second and the gem by the third (3.4 %); the others
+/// keep whole triangles. Finer cuts (up to 8 and 16 pieces, finer levels) were never
+/// the cheapest there.
+const SPLITS: [Splits; 3] = [
     Splits { pieces: 2, level: 2, slack: 0.0 },
     Splits { pieces: 4, level: 2, slack: 0.0 },
     Splits { pieces: 4, level: 3, slack: 8.0 },
-    Splits { pieces: 4, level: 3, slack: 0.0 },
 ];
 
 /// A tree must be this much cheaper by the SAH to be kept over the tree of whole
@@ -101,12 +102,18 @@ impl Triangles {
             });
         }
         let costs = if triangles.len() <= CACHED_MAX_TRIANGLES { &CACHED_COSTS } else { &COSTS };
-        let (mut bvh, mut sources) = Self::tree(triangles, None, costs)?;
+        let whole = triangles.par_iter().map(Triangle::bounds).collect();
+        let (mut bvh, mut sources) = Self::tree(whole, None, costs)?;
         let mut cut = false;
         if triangles.len() <= SPLIT_MAX_TRIANGLES {
             let mut price = bvh.sah_cost(costs.traversal) * SPLIT_GAIN;
             for splits in &SPLITS {
-                let (candidate, candidate_sources) = Self::tree(triangles, Some(splits), costs)?;
+                let (bounds, owners) = split::pieces(triangles, splits);
+                if bounds.len() == triangles.len() {
+                    // Nothing was cut (triangles small against the mesh): the same tree.
+                    continue;
+                }
+                let (candidate, candidate_sources) = Self::tree(bounds, Some(&owners), costs)?;
                 let candidate_price = candidate.sah_cost(costs.traversal);
                 if candidate_price < price {
                     (bvh, sources, cut, price) = (candidate, candidate_sources, true, candidate_price);
@@ -118,23 +125,17 @@ impl Triangles {
         Ok(Triangles { blocks, sources, bvh: Some(bvh), cut, count: triangles.len() })
     }
 
-    /// The tree over `triangles`, whole or cut by `splits`, and its lanes' input
-    /// indices (a triangle once per leaf it has pieces in).
-    fn tree(triangles: &[Triangle], splits: Option<&Splits>, costs: &Costs) -> Result<(Bvh4, Vec<u32>), TooLarge> {
-        let (bounds, owners) = match splits {
-            Some(splits) => {
-                let (bounds, owners) = split::pieces(triangles, splits);
-                (bounds, Some(owners))
-            }
-            None => (triangles.par_iter().map(Triangle::bounds).collect(), None),
-        };
-        let plan = Bvh4::plan_references(bounds, owners.as_deref(), costs)?;
+    /// The tree over boxes `bounds`, each of a whole triangle or, with `owners`, of a
+    /// piece of triangle `owners[i]`; and its lanes' input indices (a triangle once per
+    /// leaf it has pieces in).
+    fn tree(bounds: Vec<Aabb>, owners: Option<&[u32]>, costs: &Costs) -> Result<(Bvh4, Vec<u32>), TooLarge> {
+        let plan = Bvh4::plan_references(bounds, owners, costs)?;
         let mut sources = vec![u32::MAX; plan.items() * 4];
         let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
             // A leaf holds at most `MAX_LEAF_ITEMS` blocks of four: room for every distinct
             // triangle, which is what the build made room for.
             let mut distinct = ArrayVec::<u32, 64>::new();
-            match &owners {
+            match owners {
                 Some(owners) => {
                     for source in ids.iter().filter_map(|&id| owners.get(id as usize)) {
                         if !distinct.contains(source) {
