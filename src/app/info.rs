@@ -50,6 +50,11 @@ pub fn info(path: &Path) -> Result<(), Error> {
         world.enclosing_primitive_count(),
         world.primitive_count()
     );
+    outln!(
+        out,
+        "clear-sided triangles: {} (rays leaving them into the clear side skip the triangles)",
+        world.clear_triangle_count()
+    );
     for warning in &desc.warnings {
         outln!(out, "warning: {warning}");
     }

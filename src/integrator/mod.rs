@@ -255,9 +255,16 @@ impl<'a> Integrator<'a> {
     }
 
     /// The colour seen along a secondary ray, per bounce limit.
-    fn radiance<const N: usize>(&self, ray: &Ray, depth: u32, weight: f32, rays: &mut Tally<'_, N>) -> [Vec3A; N] {
+    fn radiance<const N: usize>(
+        &self,
+        ray: &Ray,
+        skip: bool,
+        depth: u32,
+        weight: f32,
+        rays: &mut Tally<'_, N>,
+    ) -> [Vec3A; N] {
         rays.count(depth);
-        match self.world.intersect(ray, 0.0, f32::INFINITY) {
+        match self.world.intersect_skipping(ray, 0.0, f32::INFINITY, skip) {
             Some(hit) => {
                 let shaded = self.shade(ray, &hit, depth, weight, rays);
                 std::array::from_fn(|i| saturate(shaded.total(i)))
@@ -322,7 +329,7 @@ impl<'a> Integrator<'a> {
                 rays.count(depth);
                 let shadow_ray = spawn_ray(hit.point, hit.normal, l);
                 let hint = rays.hints.slot(light_index, depth);
-                if self.world.occluded_hinted(&shadow_ray, 0.0, inc.distance, hint) {
+                if self.world.occluded_skipping(&shadow_ray, 0.0, inc.distance, hint, hit.leaves_every_triangle(l)) {
                     continue;
                 }
             }
@@ -352,7 +359,7 @@ impl<'a> Integrator<'a> {
         let reflect_weight = weight * s.weight_norm.of(reflective);
         if reflective != Vec3::ZERO && reflect_weight >= s.weight {
             let r = spawn_ray(hit.point, hit.normal, reflect(d, hit.normal));
-            let seen = self.radiance(&r, depth + 1, reflect_weight, rays);
+            let seen = self.radiance(&r, hit.leaves_every_triangle(r.dir), depth + 1, reflect_weight, rays);
             for ((term, seen), limit) in out.reflection.iter_mut().zip(seen).zip(limits) {
                 if depth < limit {
                     *term = Vec3A::from(reflective) * seen;
@@ -366,7 +373,7 @@ impl<'a> Integrator<'a> {
             let (n_t, eta) = if d.dot(hit.normal) < 0.0 { (hit.normal, 1.0 / m.ior) } else { (-hit.normal, m.ior) };
             if let Some(t_dir) = refract(d, n_t, eta) {
                 let t_ray = spawn_ray(hit.point, hit.normal, t_dir);
-                let seen = self.radiance(&t_ray, depth + 1, transmit_weight, rays);
+                let seen = self.radiance(&t_ray, hit.leaves_every_triangle(t_dir), depth + 1, transmit_weight, rays);
                 for ((term, seen), limit) in out.transmission.iter_mut().zip(seen).zip(limits) {
                     if depth < limit {
                         *term = Vec3A::from(transparent) * seen;

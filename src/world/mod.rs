@@ -5,18 +5,19 @@
 //! is what lets a scene a million units from the origin render like one at it.
 
 pub mod camera;
-pub mod enclosure;
+pub mod clear;
+mod enclosure;
+mod gather;
 pub mod light;
 
 use crate::accel::{PACKET, Shape, Shapes, TriangleSlotHit, Triangles};
 use crate::error::{Error, Result};
-use crate::geometry::{Aabb, InstancedSphere, Plane, Ray, Sphere, Triangle};
-use crate::scene::{Material, SceneDesc, Shape as SceneShape};
+use crate::geometry::{Aabb, Plane, Ray};
+use crate::scene::{Material, SceneDesc};
 use camera::Camera;
-use glam::{Affine3A, DAffine3, DMat3, DMat4, DVec3, Mat3A, Vec3A};
+use gather::gather;
+use glam::{DMat4, DVec3, Vec3A};
 use light::Light;
-use std::collections::HashMap;
-use std::sync::Arc;
 
 /// What the nearest hit needs for shading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,9 +37,20 @@ pub struct SurfaceHit {
     /// points out of it, −1 if `normal` points into it, 0 otherwise (open surfaces,
     /// planes, volumes with a light inside): see [`crate::world::enclosure`].
     pub enclosure: f32,
+    /// +1 if no triangle of the world lies in front of the hit's triangle on the side
+    /// `normal` points to, −1 if none lies on the other side, 0 otherwise (and for
+    /// spheres and planes): see [`crate::world::clear`].
+    pub clear: f32,
 }
 
 impl SurfaceHit {
+    /// True if a ray leaving the hit along `dir` cannot meet a triangle: it leaves
+    /// into the clear side of a triangle with nothing on that side.
+    #[inline]
+    pub fn leaves_every_triangle(&self, dir: Vec3A) -> bool {
+        self.clear != 0.0 && self.clear * dir.dot(self.normal) > 0.0
+    }
+
     /// True if a ray leaving the hit along `dir` enters the volume the surface encloses,
     /// so that it meets the surface again before any light (none is inside).
     #[inline]
@@ -56,6 +68,8 @@ struct SlotInfo {
     object: u32,
     /// [`SurfaceHit::enclosure`].
     enclosure: f32,
+    /// [`SurfaceHit::clear`].
+    clear: f32,
 }
 
 /// The render-ready scene.
@@ -86,30 +100,6 @@ pub struct World {
     pub origin: DVec3,
 }
 
-/// The world-space primitives of a scene before they are put in BVH order.
-#[derive(Default)]
-struct Gathered {
-    triangles: Vec<Triangle>,
-    triangle_info: Vec<SlotInfo>,
-    shapes: Vec<Shape>,
-    shape_info: Vec<SlotInfo>,
-    planes: Vec<(Plane, SlotInfo)>,
-}
-
-/// True if `m` is a rotation times a uniform scale (so a sphere stays a sphere).
-fn similarity_scale(m: &DMat3) -> Option<f64> {
-    let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
-    let s = x.length();
-    let tol = 1e-9 * s * s;
-    let orthogonal = x.dot(y).abs() < tol && y.dot(z).abs() < tol && z.dot(x).abs() < tol;
-    let equal = (y.length() - s).abs() < 1e-9 * s && (z.length() - s).abs() < 1e-9 * s;
-    (orthogonal && equal).then_some(s)
-}
-
-fn to_f32(v: DVec3) -> Vec3A {
-    v.as_vec3a()
-}
-
 impl World {
     /// Builds the render form of `desc` for an image of `width × height`.
     pub fn build(desc: &SceneDesc, width: u32, height: u32) -> Result<World> {
@@ -117,10 +107,13 @@ impl World {
             return Err(Error::Capacity { scene: desc.source.clone(), what: "too many materials".into() });
         }
         let origin = desc.camera.center;
-        let g = gather(desc, DMat4::from_translation(-origin));
+        let mut g = gather(desc, DMat4::from_translation(-origin));
         let too_large =
             |_| Error::Capacity { scene: desc.source.clone(), what: "too many primitives for one BVH".into() };
         let triangles = Triangles::new(&g.triangles).map_err(too_large)?;
+        for (info, clear) in g.triangle_info.iter_mut().zip(clear::clear_sides(&g.triangles)) {
+            info.clear = clear;
+        }
         let shapes = Shapes::new(&g.shapes).map_err(too_large)?;
         // Padding slots are never hit; any material index does for them.
         let info_of = |source: u32, info: &[SlotInfo]| info.get(source as usize).copied().unwrap_or_default();
@@ -224,7 +217,15 @@ impl World {
             let p = ray.at(t_far);
             let point = p - plane.normal * (plane.normal.dot(p) - plane.offset);
             let (material, object) = (info.material, info.object);
-            return Some(SurfaceHit { t: t_far, point, normal: plane.normal, material, object, enclosure: 0.0 });
+            return Some(SurfaceHit {
+                t: t_far,
+                point,
+                normal: plane.normal,
+                material,
+                object,
+                enclosure: 0.0,
+                clear: 0.0,
+            });
         }
         if let Some((t, slot)) = shape {
             let (point, normal) = match self.shapes.shape(slot) {
@@ -234,12 +235,12 @@ impl World {
                 }
                 Shape::Instanced(s) => s.surface(ray, t),
             };
-            let SlotInfo { material, object, enclosure } = self.shape_info[slot as usize];
-            return Some(SurfaceHit { t, point, normal, material, object, enclosure });
+            let SlotInfo { material, object, enclosure, .. } = self.shape_info[slot as usize];
+            return Some(SurfaceHit { t, point, normal, material, object, enclosure, clear: 0.0 });
         }
         let h = triangle?;
         let tri = self.triangles.triangle(h.slot);
-        let SlotInfo { material, object, enclosure } = self.triangle_info[h.slot as usize];
+        let SlotInfo { material, object, enclosure, clear } = self.triangle_info[h.slot as usize];
         Some(SurfaceHit {
             t: h.hit.t,
             point: tri.point(h.hit.b1, h.hit.b2),
@@ -247,7 +248,24 @@ impl World {
             material,
             object,
             enclosure,
+            clear,
         })
+    }
+
+    /// [`World::intersect`], the triangles left out when `skip_triangles`.
+    #[inline]
+    pub fn intersect_skipping(&self, ray: &Ray, t_min: f32, t_max: f32, skip_triangles: bool) -> Option<SurfaceHit> {
+        if skip_triangles { self.intersect_beyond(ray, t_min, t_max, None) } else { self.intersect(ray, t_min, t_max) }
+    }
+
+    /// [`World::occluded_hinted`], the triangles left out when `skip_triangles`.
+    #[inline(always)]
+    pub fn occluded_skipping(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32, skip_triangles: bool) -> bool {
+        if !skip_triangles {
+            return self.occluded_hinted(ray, t_min, t_max, hint);
+        }
+        self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
+            || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
     }
 
     /// True if anything lies on the ray in `(t_min, t_max)` (shadow rays).
@@ -258,13 +276,26 @@ impl World {
             || (!self.triangles.is_empty() && self.triangles.occluded(ray, t_min, t_max))
     }
 
-    /// The same world with no surface marked as enclosing a volume, so that every
-    /// shadow ray is traced (what tests compare the shortcut against).
-    pub fn without_enclosures(mut self) -> World {
+    /// The same world with no surface marked as enclosing a volume or as clear on a
+    /// side, so that every ray is traced against every primitive (what tests compare
+    /// the shortcuts against).
+    pub fn without_shortcuts(mut self) -> World {
         for info in self.triangle_info.iter_mut().chain(self.shape_info.iter_mut()) {
             info.enclosure = 0.0;
+            info.clear = 0.0;
         }
         self
+    }
+
+    /// Number of triangles with no triangle on one side ([`crate::world::clear`]).
+    pub fn clear_triangle_count(&self) -> usize {
+        let mut clear = vec![false; self.triangles.triangle_count()];
+        for (slot, info) in self.triangle_info.iter().enumerate() {
+            if let Some(clear) = clear.get_mut(self.triangles.source(slot as u32) as usize) {
+                *clear |= info.clear != 0.0;
+            }
+        }
+        clear.iter().filter(|&&c| c).count()
     }
 
     /// Number of primitives marked as bounding a closed volume that holds no light.
@@ -289,100 +320,4 @@ impl World {
             || self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
             || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
     }
-}
-
-/// Bakes every object's transform (camera-relative) into world-space primitives.
-fn gather(desc: &SceneDesc, relative: DMat4) -> Gathered {
-    let mut g = Gathered::default();
-    let lights = enclosure::point_lights(&desc.lights, desc.camera.center);
-    let mut budget = enclosure::Budget::default();
-    // Closedness is topology, the same for every instance of a mesh: sort its edges once.
-    let mut closed: HashMap<usize, bool> = HashMap::new();
-    for (index, object) in desc.objects.iter().enumerate() {
-        let slot = SlotInfo { material: object.material as u32, object: index as u32, enclosure: 0.0 };
-        let m = relative * object.world_from_object;
-        let affine = DAffine3::from_mat4(m);
-        match &object.shape {
-            SceneShape::Sphere { center, radius } => {
-                let (shape, enclosure) = sphere(&m, &affine, *center, *radius, &lights, &mut budget);
-                g.shapes.push(shape);
-                g.shape_info.push(SlotInfo { enclosure, ..slot });
-            }
-            SceneShape::Plane { normal, offset } => {
-                // n·q = d with q = A⁻¹(p − t)  ⇔  (A⁻ᵀn)·p = d + (A⁻ᵀn)·t.
-                let n = affine.matrix3.inverse().transpose() * *normal;
-                let length = n.length();
-                let d = (offset + n.dot(affine.translation)) / length;
-                g.planes.push((Plane { normal: to_f32(n / length), offset: d as f32 }, slot));
-            }
-            SceneShape::Triangle { vertices } => {
-                push_triangle(&mut g, slot, &affine, vertices);
-            }
-            SceneShape::Mesh(mesh) => {
-                let first = g.triangles.len();
-                let mut kept = 0;
-                for tri in &mesh.triangles {
-                    let vertices = tri.map(|i| mesh.vertices[i as usize]);
-                    kept += usize::from(push_triangle(&mut g, slot, &affine, &vertices));
-                }
-                // A dropped sliver leaves a crack the watertight test does not cover.
-                if kept == mesh.triangles.len()
-                    && *closed
-                        .entry(Arc::as_ptr(mesh) as usize)
-                        .or_insert_with(|| enclosure::is_closed(&mesh.triangles))
-                {
-                    let sign = enclosure::mesh_sign(&g.triangles[first..], &lights, &mut budget) as f32;
-                    g.triangle_info[first..].iter_mut().for_each(|info| info.enclosure = sign);
-                }
-            }
-        }
-    }
-    g
-}
-
-/// A sphere under `m`: baked when `m` keeps it round, instanced otherwise; with its
-/// [`SurfaceHit::enclosure`] (normals point outward, so +1 unless a light is inside or
-/// `budget` cannot pay for the test).
-fn sphere(
-    m: &DMat4,
-    affine: &DAffine3,
-    center: DVec3,
-    radius: f64,
-    lights: &[DVec3],
-    budget: &mut enclosure::Budget,
-) -> (Shape, f32) {
-    let inverse = affine.inverse();
-    // In object space, where the sphere is round; a light on the surface counts as in.
-    let may_hold_light = !budget.take(lights.len())
-        || lights.iter().any(|&p| inverse.transform_point3(p).distance(center) <= radius * (1.0 + 1e-6));
-    let enclosure = if may_hold_light { 0.0 } else { 1.0 };
-    if let Some(scale) = similarity_scale(&affine.matrix3) {
-        let baked = Sphere { center: to_f32(affine.transform_point3(center)), radius: (radius * scale) as f32 };
-        return (Shape::Sphere(baked), enclosure);
-    }
-    let instanced = Shape::Instanced(InstancedSphere {
-        sphere: Sphere { center: to_f32(center), radius: radius as f32 },
-        object_from_world: Affine3A::from_mat4(DMat4::from(inverse).as_mat4()),
-        world_from_object: Affine3A::from_mat4(m.as_mat4()),
-        normal_to_world: Mat3A::from(inverse.matrix3.transpose().as_mat3()),
-    });
-    (instanced, enclosure)
-}
-
-/// Adds the triangle `v` under `m` unless it has no area; true if it was added.
-fn push_triangle(g: &mut Gathered, slot: SlotInfo, m: &DAffine3, v: &[DVec3; 3]) -> bool {
-    let mut world = v.map(|p| to_f32(m.transform_point3(p)));
-    // A mirroring transform flips the cross product but not the course's normal
-    // ((M⁻¹)ᵀ times the object normal): swap two corners to keep the course's side.
-    if m.matrix3.determinant() < 0.0 {
-        world.swap(1, 2);
-    }
-    let tri = Triangle { v: world };
-    // Zero-area triangles can never be hit by the watertight test; drop them here.
-    let kept = tri.normal().length_squared() > 0.0;
-    if kept {
-        g.triangles.push(tri);
-        g.triangle_info.push(slot);
-    }
-    kept
 }

@@ -1,6 +1,8 @@
 //! The closed-surface shadow shortcut (`raytracer::world::enclosure`): shadow rays that leave
 //! a closed surface into the volume it bounds are counted as blocked without being
-//! traced. These tests hold it to the traced answer, bit for bit, on every pass.
+//! traced; and the clear-side shortcut (`raytracer::world::clear`): rays that leave a
+//! triangle into a side no triangle reaches skip the triangles. These tests hold both
+//! to the traced answer, bit for bit, on every pass.
 
 use crate::harness::*;
 use crate::stress::{course_settings, moved, parse};
@@ -13,12 +15,12 @@ use raytracer::world::World;
 
 const SIZE: u32 = 100;
 
-/// Renders `desc` with the shortcut and with every shadow ray traced.
+/// Renders `desc` with the shortcuts and with every ray traced against everything.
 fn both_ways(desc: &SceneDesc) -> (World, (Film, RenderStats), (Film, RenderStats)) {
     let world = World::build(desc, SIZE, SIZE).unwrap_or_else(|e| panic!("{e}"));
     let settings = course_settings(5);
     let shortcut = render(&world, &settings, SIZE, SIZE, PassSet::all(), &|_| {});
-    let traced = world.clone().without_enclosures();
+    let traced = world.clone().without_shortcuts();
     let traced = render(&traced, &settings, SIZE, SIZE, PassSet::all(), &|_| {});
     (world, shortcut, traced)
 }
@@ -101,6 +103,7 @@ fn the_gem_and_the_bars_are_closed_and_trace_a_fifth_fewer_rays() {
         let desc = raytracer::scene::load(&repo(&format!("scenes/course/{name}"))).unwrap_or_else(|e| panic!("{e}"));
         let (world, (_, fast), (_, slow)) = both_ways(&desc);
         assert_eq!(world.enclosing_primitive_count(), triangles, "{name}");
+        println!("{name}: {} clear-sided triangles", world.clear_triangle_count());
         let fewer = 1.0 - fast.rays as f64 / slow.rays as f64;
         println!("{name}: {:.1} % fewer rays", 100.0 * fewer);
         assert!(fewer > 0.2, "{name}: only {:.1} % fewer rays", 100.0 * fewer);

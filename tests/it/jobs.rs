@@ -143,7 +143,11 @@ fn info_lists_what_the_scene_holds() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success());
     let closed = "closed surfaces: 110 of 110 bounded primitives";
-    for needle in ["perspective, angle 15°", "110 triangles", "lights: 3", "materials: 2", "bounds", "BVH", closed] {
+    // 16 of the gem's facets have a neighbour's corner in front of them (`world::clear`).
+    let clear = "clear-sided triangles: 94";
+    for needle in
+        ["perspective, angle 15°", "110 triangles", "lights: 3", "materials: 2", "bounds", "BVH", closed, clear]
+    {
         assert!(text.contains(needle), "info lacks {needle}:\n{text}");
     }
 }
