@@ -254,17 +254,18 @@ impl<'a> Integrator<'a> {
         }
     }
 
-    /// The colour seen along a secondary ray, per bounce limit.
+    /// The colour seen along a secondary ray, per bounce limit; `skip_triangles` when
+    /// it cannot meet a triangle ([`crate::world::SurfaceHit::leaves_every_triangle`]).
     fn radiance<const N: usize>(
         &self,
         ray: &Ray,
-        skip: bool,
+        skip_triangles: bool,
         depth: u32,
         weight: f32,
         rays: &mut Tally<'_, N>,
     ) -> [Vec3A; N] {
         rays.count(depth);
-        match self.world.intersect_skipping(ray, 0.0, f32::INFINITY, skip) {
+        match self.world.intersect_skipping(ray, 0.0, f32::INFINITY, skip_triangles) {
             Some(hit) => {
                 let shaded = self.shade(ray, &hit, depth, weight, rays);
                 std::array::from_fn(|i| saturate(shaded.total(i)))

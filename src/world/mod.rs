@@ -6,7 +6,7 @@
 
 pub mod camera;
 pub mod clear;
-mod enclosure;
+pub mod enclosure;
 mod gather;
 pub mod light;
 
@@ -111,6 +111,7 @@ impl World {
         let too_large =
             |_| Error::Capacity { scene: desc.source.clone(), what: "too many primitives for one BVH".into() };
         let triangles = Triangles::new(&g.triangles).map_err(too_large)?;
+        // In input order, before the slots copy each triangle's info.
         for (info, clear) in g.triangle_info.iter_mut().zip(clear::clear_sides(&g.triangles)) {
             info.clear = clear;
         }
