@@ -1,6 +1,7 @@
 //! Triangles in blocks of four, in BVH order: the fast path for meshes.
 //!
-//! Each triangle gets a *slot* (`4 × block + lane`); the closest hit is the smallest
+//! Each triangle gets a *slot* (`4 × block + lane`; in a small mesh built over pieces of
+//! its triangles, one in each leaf that holds a piece of it); the closest hit is the smallest
 //! distance and, among equal distances, the triangle that came first in the input, so
 //! the answer depends neither on the order in which the traversal meets the leaves nor
 //! on how the tree was built (its leaf order), and testing every input triangle in
@@ -113,7 +114,8 @@ impl Triangles {
                     // Nothing was cut (triangles small against the mesh): the same tree.
                     continue;
                 }
-                let (candidate, candidate_sources) = Self::tree(bounds, Some(&owners), costs)?;
+                // A cut whose tree cannot be built is not a reason to fail the mesh.
+                let Ok((candidate, candidate_sources)) = Self::tree(bounds, Some(&owners), costs) else { continue };
                 let candidate_price = candidate.sah_cost(costs.traversal);
                 if candidate_price < price {
                     (bvh, sources, cut, price) = (candidate, candidate_sources, true, candidate_price);
