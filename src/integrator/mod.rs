@@ -256,6 +256,7 @@ impl<'a> Integrator<'a> {
 
     /// The colour seen along a secondary ray, per bounce limit; `skip_triangles` when
     /// it cannot meet a triangle ([`crate::world::SurfaceHit::leaves_every_triangle`]).
+    #[inline]
     fn radiance<const N: usize>(
         &self,
         ray: &Ray,
