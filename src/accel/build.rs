@@ -231,7 +231,7 @@ fn subtree(
         // The SAH preferred a leaf, or no plane separated the centroids.
         None if items.len() <= costs.max_leaf => {
             let count = items.len() as u32;
-            let stored = owners.map_or(count, |owners| distinct_owners(items.ids, owners));
+            let stored = leaf_primitives(items.ids, owners).count() as u32;
             return Tree::Leaf { bounds, first: offset, count, items: stored.div_ceil(costs.width as u32) };
         }
         None => {
@@ -258,11 +258,16 @@ fn subtree(
     Tree::inner(bounds, [children.0, children.1])
 }
 
-/// How many different primitives the references `ids` (a leaf's, at most
-/// `max_leaf`: quadratic is cheapest) belong to.
-fn distinct_owners(ids: &[u32], owners: &[u32]) -> u32 {
-    let owner = |id: &u32| owners.get(*id as usize);
-    ids.iter().enumerate().filter(|&(i, id)| !ids[..i].iter().any(|other| owner(other) == owner(id))).count() as u32
+/// The primitives a leaf of references `ids` stores, in order and each once: `ids`
+/// themselves without `owners`, else the distinct `owners[id]` (a leaf holds at most
+/// `max_leaf` references, so the quadratic search is the cheapest). What sizes a leaf
+/// here and fills it in the caller's `leaf` callback, so the two cannot disagree.
+pub(super) fn leaf_primitives<'a>(ids: &'a [u32], owners: Option<&'a [u32]>) -> impl Iterator<Item = u32> + 'a {
+    let owner = move |id: u32| owners.map_or(Some(id), |owners| owners.get(id as usize).copied());
+    ids.iter()
+        .enumerate()
+        .filter(move |&(i, &id)| owners.is_none() || !ids[..i].iter().any(|&other| owner(other) == owner(id)))
+        .filter_map(move |(_, &id)| owner(id))
 }
 
 /// Partitions `items` by the cheapest binned-SAH split and returns the split point and

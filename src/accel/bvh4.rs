@@ -14,7 +14,7 @@ use crate::geometry::Aabb;
 pub use box_ray::BoxRay;
 pub(super) use box_ray::overlap;
 pub(super) use collapse::LeafSlots;
-use glam::Vec4;
+use glam::{Vec3A, Vec4};
 pub(super) use stack::Stack;
 use stack::{SHALLOW_STACK, SMALL_STACK, ShallowStack, TraversalStack};
 
@@ -72,6 +72,14 @@ impl Node4 {
             self.bounds[1][axis][slot] = bounds.max[axis];
         }
         self.child[slot] = child;
+    }
+
+    /// The box of child `slot` (what [`Node4::set`] stored).
+    fn child_bounds(&self, slot: usize) -> Aabb {
+        let corner = |side: usize| {
+            Vec3A::new(self.bounds[side][0][slot], self.bounds[side][1][slot], self.bounds[side][2][slot])
+        };
+        Aabb { min: corner(0), max: corner(1) }
     }
 
     /// True if `slot` holds a child.

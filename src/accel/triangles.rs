@@ -7,11 +7,10 @@
 //! on how the tree was built (its leaf order), and testing every input triangle in
 //! order with a strict `<` finds the same hit.
 
-use super::build::Costs;
+use super::build::{Costs, leaf_primitives};
 use super::bvh4::{AnyLeaves, BoxRay, Bvh4, BvhStats, ClosestLeaves, TooLarge};
 use super::packet::{BoxRays, PACKET, PacketBox};
 use crate::geometry::{Aabb, Ray, RayPre4, Triangle, Triangle4, TriangleHit};
-use arrayvec::ArrayVec;
 use leaves::{Any, Closest, PerRay};
 use pack::{Lanes, pack_blocks};
 use rayon::prelude::*;
@@ -45,8 +44,8 @@ pub const CACHED_MAX_TRIANGLES: usize = 16 * 1024;
 
 /// Meshes of at most this many triangles are also built over pieces of their
 /// triangles ([`SPLITS`]), and the tree the SAH prices cheapest is kept: up to four
-/// builds cost little this small (a few milliseconds at the most), and a cut that cuts
-/// nothing is not built.
+/// builds cost little this small (one takes about 3 ms at 4 096 triangles; bunny_1k's
+/// whole build went from 0.8 to 2–3 ms), and a cut that cuts nothing is not built.
 pub const SPLIT_MAX_TRIANGLES: usize = 4096;
 
 /// The cuts tried on small meshes (README, *What is built*). Of the course's 50 scenes
@@ -133,22 +132,11 @@ impl Triangles {
     fn tree(bounds: Vec<Aabb>, owners: Option<&[u32]>, costs: &Costs) -> Result<(Bvh4, Vec<u32>), TooLarge> {
         let plan = Bvh4::plan_references(bounds, owners, costs)?;
         let mut sources = vec![u32::MAX; plan.items() * 4];
+        // A leaf's lanes are exactly its distinct triangles' (rounded up to whole blocks):
+        // the build sized it with the same `leaf_primitives`.
         let bvh = plan.finish(Lanes(&mut sources), |ids, Lanes(lanes)| {
-            // A leaf holds at most `MAX_LEAF_ITEMS` blocks of four: room for every distinct
-            // triangle, which is what the build made room for.
-            let mut distinct = ArrayVec::<u32, 64>::new();
-            match owners {
-                Some(owners) => {
-                    for source in ids.iter().filter_map(|&id| owners.get(id as usize)) {
-                        if !distinct.contains(source) {
-                            let _ = distinct.try_push(*source);
-                        }
-                    }
-                }
-                None => distinct.extend(ids.iter().copied().take(distinct.capacity())),
-            }
-            for (block, chunk) in lanes.chunks_exact_mut(4).zip(distinct.chunks(4)) {
-                block[..chunk.len()].copy_from_slice(chunk);
+            for (lane, source) in lanes.iter_mut().zip(leaf_primitives(ids, owners)) {
+                *lane = source;
             }
         })?;
         Ok((bvh, sources))

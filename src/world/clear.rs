@@ -22,8 +22,9 @@ use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
 
 /// Worlds of more triangles are not checked: the test is every triangle against every
-/// corner (a scene of one object this size takes a few milliseconds; in bigger meshes
-/// nearly every triangle has something in front of it, and the shortcut rarely pays).
+/// distinct corner, and a convex mesh this size takes it all the way (a 4 096-triangle
+/// ball, every face clear, 2 050 corners: about 40 ms of CPU); in bigger meshes nearly
+/// every triangle has something in front of it, and the shortcut rarely pays.
 pub const MAX_CHECKED_TRIANGLES: usize = 4096;
 
 /// How far a corner may lie in front of a plane and still count as on it, relative to
@@ -38,7 +39,12 @@ pub fn clear_sides(triangles: &[Triangle]) -> Vec<f32> {
     if triangles.len() > MAX_CHECKED_TRIANGLES {
         return vec![0.0; triangles.len()];
     }
-    let corners: Vec<DVec3> = triangles.iter().flat_map(|t| t.v.map(Vec3A::as_dvec3)).collect();
+    // Each distinct corner once: a mesh repeats a vertex in about six triangles, and a
+    // repeat gives the same height.
+    let mut bits: Vec<[u32; 3]> = triangles.iter().flat_map(|t| t.v.map(|v| v.to_array().map(f32::to_bits))).collect();
+    bits.sort_unstable();
+    bits.dedup();
+    let corners: Vec<DVec3> = bits.iter().map(|b| Vec3A::from(b.map(f32::from_bits)).as_dvec3()).collect();
     triangles.par_iter().map(|triangle| clear_side(triangle, &corners)).collect()
 }
 

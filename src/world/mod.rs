@@ -262,9 +262,17 @@ impl World {
     /// [`World::occluded_hinted`], the triangles left out when `skip_triangles`.
     #[inline(always)]
     pub fn occluded_skipping(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32, skip_triangles: bool) -> bool {
-        if !skip_triangles {
-            return self.occluded_hinted(ray, t_min, t_max, hint);
+        if skip_triangles {
+            self.occluded_by_planes_or_shapes(ray, t_min, t_max)
+        } else {
+            self.occluded_hinted(ray, t_min, t_max, hint)
         }
+    }
+
+    /// True if a plane or a shape lies on the ray in `(t_min, t_max)`: the part of every
+    /// occlusion query that does not depend on the triangles.
+    #[inline(always)]
+    fn occluded_by_planes_or_shapes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
             || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
     }
@@ -272,8 +280,7 @@ impl World {
     /// True if anything lies on the ray in `(t_min, t_max)` (shadow rays).
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
-            || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
+        self.occluded_by_planes_or_shapes(ray, t_min, t_max)
             || (!self.triangles.is_empty() && self.triangles.occluded(ray, t_min, t_max))
     }
 
@@ -290,25 +297,25 @@ impl World {
 
     /// Number of triangles with no triangle on one side ([`crate::world::clear`]).
     pub fn clear_triangle_count(&self) -> usize {
-        let mut clear = vec![false; self.triangles.triangle_count()];
-        for (slot, info) in self.triangle_info.iter().enumerate() {
-            if let Some(clear) = clear.get_mut(self.triangles.source(slot as u32) as usize) {
-                *clear |= info.clear != 0.0;
-            }
-        }
-        clear.iter().filter(|&&c| c).count()
+        self.triangles_where(|info| info.clear != 0.0)
     }
 
     /// Number of primitives marked as bounding a closed volume that holds no light.
     pub fn enclosing_primitive_count(&self) -> usize {
-        // A cut triangle has several slots: counted once.
-        let mut closed = vec![false; self.triangles.triangle_count()];
+        self.triangles_where(|info| info.enclosure != 0.0)
+            + self.shape_info.iter().filter(|i| i.enclosure != 0.0).count()
+    }
+
+    /// Number of input triangles whose slot information passes `test`, each counted
+    /// once (a cut triangle has several slots, padding has none).
+    fn triangles_where(&self, test: impl Fn(&SlotInfo) -> bool) -> usize {
+        let mut passes = vec![false; self.triangles.triangle_count()];
         for (slot, info) in self.triangle_info.iter().enumerate() {
-            if let Some(closed) = closed.get_mut(self.triangles.source(slot as u32) as usize) {
-                *closed |= info.enclosure != 0.0;
+            if let Some(passes) = passes.get_mut(self.triangles.source(slot as u32) as usize) {
+                *passes |= test(info);
             }
         }
-        closed.iter().filter(|&&c| c).count() + self.shape_info.iter().filter(|i| i.enclosure != 0.0).count()
+        passes.iter().filter(|&&p| p).count()
     }
 
     /// [`World::occluded`] with a per-light hint of the triangle block that blocked the
@@ -318,7 +325,6 @@ impl World {
     #[inline(always)]
     pub fn occluded_hinted(&self, ray: &Ray, t_min: f32, t_max: f32, hint: &mut u32) -> bool {
         (!self.triangles.is_empty() && self.triangles.occluded_hinted(ray, t_min, t_max, hint))
-            || self.planes.iter().any(|(plane, _)| plane.intersect(ray, t_min, t_max).is_some())
-            || (!self.shapes.is_empty() && self.shapes.occluded(ray, t_min, t_max))
+            || self.occluded_by_planes_or_shapes(ray, t_min, t_max)
     }
 }

@@ -98,12 +98,8 @@ impl Bvh4 {
     /// a node visit counted as `traversal` items. What [`crate::accel::Triangles`]
     /// compares to choose between trees built over the same primitives.
     pub(in crate::accel) fn sah_cost(&self, traversal: f32) -> f32 {
-        let child_box = |node: &Node4, slot: usize| Aabb {
-            min: glam::Vec3A::new(node.bounds[0][0][slot], node.bounds[0][1][slot], node.bounds[0][2][slot]),
-            max: glam::Vec3A::new(node.bounds[1][0][slot], node.bounds[1][1][slot], node.bounds[1][2][slot]),
-        };
         let root = self.nodes.first().map_or(Aabb::EMPTY, |root| {
-            used_slots(root).fold(Aabb::EMPTY, |bounds, slot| bounds.union(child_box(root, slot)))
+            used_slots(root).fold(Aabb::EMPTY, |bounds, slot| bounds.union(root.child_bounds(slot)))
         });
         let children: f32 = self
             .nodes
@@ -112,7 +108,7 @@ impl Bvh4 {
             .map(|(node, slot)| {
                 let reference = node.child[slot];
                 let price = if is_leaf(reference) { leaf_count(reference) as f32 } else { traversal };
-                child_box(node, slot).half_area() * price
+                node.child_bounds(slot).half_area() * price
             })
             .sum();
         let area = root.half_area();
